@@ -1,0 +1,1 @@
+"""File formats and run directories; no physics here."""
