@@ -31,15 +31,20 @@ app = typer.Typer(
     rich_markup_mode=None,
     pretty_exceptions_enable=False,
 )
-config_app = typer.Typer(help="Inspect the config schema and resolved configs.",
-                         no_args_is_help=True, rich_markup_mode=None)
+config_app = typer.Typer(
+    help="Inspect the config schema and resolved configs.",
+    no_args_is_help=True,
+    rich_markup_mode=None,
+)
 app.add_typer(config_app, name="config")
 
 SetOption = Annotated[
     list[str] | None,
-    typer.Option("--set", metavar="KEY=VALUE",
-                 help="Override a config key, e.g. --set voids.porosity=0.05 (TOML value; "
-                      "repeatable)."),
+    typer.Option(
+        "--set",
+        metavar="KEY=VALUE",
+        help="Override a config key, e.g. --set voids.porosity=0.05 (TOML value; repeatable).",
+    ),
 ]
 ConfigArg = Annotated[Path, typer.Argument(help="TOML config file.", show_default=False)]
 
@@ -52,8 +57,12 @@ def _version(value: bool) -> None:
 
 @app.callback()
 def _root(
-    version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
-                                          help="Print the version and exit.")] = False,
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", callback=_version, is_eager=True, help="Print the version and exit."
+        ),
+    ] = False,
 ) -> None:
     pass
 
@@ -76,11 +85,13 @@ def _load(config: Path | None, sets: list[str] | None):
 @app.command("build-sample")
 def build_sample_cmd(
     config: ConfigArg,
-    out: Annotated[Path | None, typer.Option(help="Output directory [default: "
-                                             "runs/<config name>-sample].")] = None,
+    out: Annotated[
+        Path | None, typer.Option(help="Output directory [default: runs/<config name>-sample].")
+    ] = None,
     set_: SetOption = None,
-    overwrite: Annotated[bool, typer.Option(help="Replace files in an existing "
-                                            "directory.")] = False,
+    overwrite: Annotated[
+        bool, typer.Option(help="Replace files in an existing directory.")
+    ] = False,
     plot: Annotated[bool, typer.Option(help="Draw sample.png.")] = True,
 ) -> None:
     """Build the microstructure of a config: lattice, grains, voids, regions, bonds.
@@ -112,9 +123,11 @@ def build_sample_cmd(
         raise typer.Exit(EXIT_BAD_INPUT) from None
     for note in notes:
         _err(f"note: {note}")
-    typer.echo(f"{target}: {sample.n_particles:,} particles, {sample.n_bonds:,} bonds, "
-               f"porosity {sample.porosity:.4f}, {len(sample.void_diameter_m)} voids, "
-               f"{sample.n_grains} grains, GB bond fraction {sample.gb_bond_fraction:.3f}")
+    typer.echo(
+        f"{target}: {sample.n_particles:,} particles, {sample.n_bonds:,} bonds, "
+        f"porosity {sample.porosity:.4f}, {len(sample.void_diameter_m)} voids, "
+        f"{sample.n_grains} grains, GB bond fraction {sample.gb_bond_fraction:.3f}"
+    )
 
 
 @config_app.command("reference")
@@ -130,8 +143,9 @@ def config_reference_cmd() -> None:
 
 @config_app.command("show")
 def config_show_cmd(
-    config: Annotated[Path | None, typer.Argument(help="TOML config; omit for the "
-                                                   "defaults.", show_default=False)] = None,
+    config: Annotated[
+        Path | None, typer.Argument(help="TOML config; omit for the defaults.", show_default=False)
+    ] = None,
     set_: SetOption = None,
 ) -> None:
     """Validate a config and print it resolved (defaults filled, overrides applied).

@@ -35,22 +35,31 @@ RSA_PRACTICAL_COVERAGE = 0.50
 
 @dataclass(frozen=True)
 class Lattice:
-    spacing_m: float = key(1e-6, "nearest-neighbour distance l of the triangular lattice",
-                           unit="m", gt=0)
-    length_m: float = key(1.6e-3, "sample length along the shock (x); piston, flyer and "
-                          "trap come on top of it", unit="m", gt=0)
-    width_m: float = key(4e-4, "sample width along y (periodic); rounded to the nearest even "
-                         "number of rows of pitch (sqrt(3)/2) l, with a printed note",
-                         unit="m", gt=0)
-    thickness_m: float | None = key(None, "particle thickness t; unset means t = l",
-                                    unit="m", gt=0)
+    spacing_m: float = key(
+        1e-6, "nearest-neighbour distance l of the triangular lattice", unit="m", gt=0
+    )
+    length_m: float = key(
+        1.6e-3,
+        "sample length along the shock (x); piston, flyer and trap come on top of it",
+        unit="m",
+        gt=0,
+    )
+    width_m: float = key(
+        4e-4,
+        "sample width along y (periodic); rounded to the nearest even "
+        "number of rows of pitch (sqrt(3)/2) l, with a printed note",
+        unit="m",
+        gt=0,
+    )
+    thickness_m: float | None = key(None, "particle thickness t; unset means t = l", unit="m", gt=0)
 
 
 @dataclass(frozen=True)
 class Grains:
     enabled: bool = key(True, "Voronoi polycrystal; false: one crystal, no grain arrays")
-    size_m: float = key(10e-6, "characteristic grain size D: grain count = area / D^2",
-                        unit="m", gt=0)
+    size_m: float = key(
+        10e-6, "characteristic grain size D: grain count = area / D^2", unit="m", gt=0
+    )
 
 
 @dataclass(frozen=True)
@@ -62,68 +71,91 @@ class Void:
 
 @dataclass(frozen=True)
 class Voids:
-    porosity: float = key(0.0, "target porosity = removed area / sample area (random voids)",
-                          ge=0, le=0.5)
+    porosity: float = key(
+        0.0, "target porosity = removed area / sample area (random voids)", ge=0, le=0.5
+    )
     diameter_m: float = key(50e-6, "diameter of the random round voids", unit="m", gt=0)
     min_gap_m: float = key(0.0, "least rim-to-rim gap between random voids", unit="m", ge=0)
     tolerance: float = key(0.002, "allowed |achieved - target| porosity", gt=0, le=0.05)
-    max_attempts: int = key(1_000_000, "random placements tried before the porosity is "
-                            "declared unreachable", ge=1)
-    explicit: tuple[Void, ...] = key((), "voids given one by one (x_m, y_m, diameter_m) "
-                                     "instead of a porosity, e.g. a single-void scene")
+    max_attempts: int = key(
+        1_000_000, "random placements tried before the porosity is declared unreachable", ge=1
+    )
+    explicit: tuple[Void, ...] = key(
+        (),
+        "voids given one by one (x_m, y_m, diameter_m) "
+        "instead of a porosity, e.g. a single-void scene",
+    )
 
 
 @dataclass(frozen=True)
 class Material:
     density_kg_m3: float = key(5000.0, "mass density rho", unit="kg/m^3", gt=0)
     youngs_modulus_pa: float = key(250e9, "Young's modulus E", unit="Pa", gt=0)
-    shear_modulus_pa: float = key(104e9, "shear modulus G; nu = E/(2G) - 1 must lie in "
-                                  "(-1, 1/3] (plane stress) or (-1, 1/4] (plane strain)",
-                                  unit="Pa", gt=0)
+    shear_modulus_pa: float = key(
+        104e9,
+        "shear modulus G; nu = E/(2G) - 1 must lie in "
+        "(-1, 1/3] (plane stress) or (-1, 1/4] (plane strain)",
+        unit="Pa",
+        gt=0,
+    )
 
 
 @dataclass(frozen=True)
 class Fracture:
-    grain_energy_j_m2: float = key(4.0, "fracture energy G_c inside grains; bond threshold "
-                                   "U_s = G_c l t / 2 (default: K_IC = 1 MPa m^0.5 of PZT "
-                                   "over E = 250 GPa)", unit="J/m^2", gt=0)
-    gb_energy_j_m2: float = key(2.0, "fracture energy of a high-angle grain boundary "
-                                "(<= grain_energy_j_m2)", unit="J/m^2", gt=0)
-    gb_critical_angle_deg: float = key(15.0, "Read-Shockley angle theta_m: below it a GB is "
-                                       "low-angle and stronger", unit="deg", gt=0, le=30)
+    grain_energy_j_m2: float = key(
+        4.0,
+        "fracture energy G_c inside grains; bond threshold "
+        "U_s = G_c l t / 2 (default: K_IC = 1 MPa m^0.5 of PZT "
+        "over E = 250 GPa)",
+        unit="J/m^2",
+        gt=0,
+    )
+    gb_energy_j_m2: float = key(
+        2.0,
+        "fracture energy of a high-angle grain boundary (<= grain_energy_j_m2)",
+        unit="J/m^2",
+        gt=0,
+    )
+    gb_critical_angle_deg: float = key(
+        15.0,
+        "Read-Shockley angle theta_m: below it a GB is low-angle and stronger",
+        unit="deg",
+        gt=0,
+        le=30,
+    )
 
 
 @dataclass(frozen=True)
 class Model:
-    formulation: Literal["seed", "rotational"] = key(
-        "seed", "spring law: FE-mapped linear springs (source) or objective rotational bonds")
     plane: Literal["stress", "strain"] = key("stress", "2-D elasticity: plane stress or strain")
 
 
 @dataclass(frozen=True)
 class Loading:
     kind: Literal["piston", "flyer"] = key("piston", "a driven piston or a flyer impact")
-    piston_columns: int = key(2, "lattice columns of the piston, left of the sample and "
-                              "bonded to it", ge=1, le=1000)
-    flyer_thickness_m: float = key(2e-4, "flyer thickness d_f along x (kind = flyer)",
-                                   unit="m", gt=0)
+    piston_columns: int = key(
+        2, "lattice columns of the piston, left of the sample and bonded to it", ge=1, le=1000
+    )
+    flyer_thickness_m: float = key(
+        2e-4, "flyer thickness d_f along x (kind = flyer)", unit="m", gt=0
+    )
     flyer_gap_m: float = key(0.0, "initial gap between flyer and sample", unit="m", ge=0)
-    trap_length_m: float = key(0.0, "momentum trap behind the sample (contact only); 0: none",
-                               unit="m", ge=0)
+    trap_length_m: float = key(
+        0.0, "momentum trap behind the sample (contact only); 0: none", unit="m", ge=0
+    )
 
 
 @dataclass(frozen=True)
 class Config:
     schema_version: int = key(SCHEMA_VERSION, "config schema version", ge=1, le=SCHEMA_VERSION)
     name: str = key("", "a label for the run")
-    seed: int = key(0, "random seed of the microstructure (grains, voids)", ge=0,
-                    le=2**63 - 1)
+    seed: int = key(0, "random seed of the microstructure (grains, voids)", ge=0)
     lattice: Lattice = section(Lattice, "the triangular lattice (MODEL.md §2)")
     grains: Grains = section(Grains, "Voronoi grains (MODEL.md §2)")
     voids: Voids = section(Voids, "round voids (MODEL.md §2)")
     material: Material = section(Material, "elastic constants (MODEL.md §3, §9)")
     fracture: Fracture = section(Fracture, "bond thresholds (MODEL.md §2, §4)")
-    model: Model = section(Model, "spring formulation (MODEL.md §3)")
+    model: Model = section(Model, "elasticity model of the springs (MODEL.md §3)")
     loading: Loading = section(Loading, "piston, flyer, momentum trap (MODEL.md §2, §6)")
 
     @property
@@ -146,22 +178,40 @@ def check_consistency(cfg: Config) -> list[tuple[str, str]]:
     problems: list[tuple[str, str]] = []
     nu, hi = cfg.poisson_ratio, poisson_limit(cfg.model.plane)
     if not (-1 < nu <= hi + 1e-12):
-        problems.append(("material.shear_modulus_pa",
-                         f"E = {cfg.material.youngs_modulus_pa:g} Pa and G = "
-                         f"{cfg.material.shear_modulus_pa:g} Pa give nu = {nu:.4f}; the lattice "
-                         f"admits -1 < nu <= {hi:.4f} in plane {cfg.model.plane} "
-                         f"(G >= {cfg.material.youngs_modulus_pa / (2 * (1 + hi)):g} Pa)"))
+        problems.append(
+            (
+                "material.shear_modulus_pa",
+                f"E = {cfg.material.youngs_modulus_pa:g} Pa and G = "
+                f"{cfg.material.shear_modulus_pa:g} Pa give nu = {nu:.4f}; the lattice "
+                f"admits -1 < nu <= {hi:.4f} in plane {cfg.model.plane} "
+                f"(G >= {cfg.material.youngs_modulus_pa / (2 * (1 + hi)):g} Pa)",
+            )
+        )
     if cfg.fracture.gb_energy_j_m2 > cfg.fracture.grain_energy_j_m2:
-        problems.append(("fracture.gb_energy_j_m2",
-                         f"got {cfg.fracture.gb_energy_j_m2:g} J/m^2; a grain boundary cannot "
-                         f"be tougher than the grain ({cfg.fracture.grain_energy_j_m2:g})"))
+        problems.append(
+            (
+                "fracture.gb_energy_j_m2",
+                f"got {cfg.fracture.gb_energy_j_m2:g} J/m^2; a grain boundary cannot "
+                f"be tougher than the grain ({cfg.fracture.grain_energy_j_m2:g})",
+            )
+        )
     lat = cfg.lattice
     if lat.length_m < 2 * lat.spacing_m:
-        problems.append(("lattice.length_m", f"got {lat.length_m:g} m; at least two columns "
-                         f"(2 x spacing = {2 * lat.spacing_m:g} m) are needed"))
+        problems.append(
+            (
+                "lattice.length_m",
+                f"got {lat.length_m:g} m; at least two columns "
+                f"(2 x spacing = {2 * lat.spacing_m:g} m) are needed",
+            )
+        )
     if lat.width_m < math.sqrt(3) * lat.spacing_m * 0.75:
-        problems.append(("lattice.width_m", f"got {lat.width_m:g} m; at least two rows "
-                         f"(sqrt(3) x spacing = {math.sqrt(3) * lat.spacing_m:g} m) are needed"))
+        problems.append(
+            (
+                "lattice.width_m",
+                f"got {lat.width_m:g} m; at least two rows "
+                f"(sqrt(3) x spacing = {math.sqrt(3) * lat.spacing_m:g} m) are needed",
+            )
+        )
     problems += _check_voids(cfg)
     return problems
 
@@ -170,15 +220,20 @@ def _check_voids(cfg: Config) -> list[tuple[str, str]]:
     v, lat = cfg.voids, cfg.lattice
     problems: list[tuple[str, str]] = []
     if v.explicit and v.porosity > 0:
-        problems.append(("voids.explicit", "give either voids.porosity or voids.explicit, "
-                         "not both"))
+        problems.append(
+            ("voids.explicit", "give either voids.porosity or voids.explicit, not both")
+        )
     for i, e in enumerate(v.explicit):
         r = e.diameter_m / 2
         if e.x_m - r < 0 or e.x_m + r > lat.length_m or e.diameter_m >= lat.width_m:
-            problems.append((f"voids.explicit[{i}]",
-                             f"void at x = {e.x_m:g} m of diameter {e.diameter_m:g} m does not "
-                             f"fit inside the sample (0 <= x -+ d/2 <= {lat.length_m:g} m, "
-                             f"d < width {lat.width_m:g} m)"))
+            problems.append(
+                (
+                    f"voids.explicit[{i}]",
+                    f"void at x = {e.x_m:g} m of diameter {e.diameter_m:g} m does not "
+                    f"fit inside the sample (0 <= x -+ d/2 <= {lat.length_m:g} m, "
+                    f"d < width {lat.width_m:g} m)",
+                )
+            )
     for i, a in enumerate(v.explicit):
         for j in range(i):
             b = v.explicit[j]
@@ -190,22 +245,34 @@ def _check_voids(cfg: Config) -> list[tuple[str, str]]:
         return problems
     d, g = v.diameter_m, v.min_gap_m
     if d + g >= min(lat.width_m, lat.length_m):
-        problems.append(("voids.diameter_m",
-                         f"a void of {d:g} m (+ gap {g:g} m) is larger than the sample "
-                         f"({lat.length_m:g} m x {lat.width_m:g} m)"))
+        problems.append(
+            (
+                "voids.diameter_m",
+                f"a void of {d:g} m (+ gap {g:g} m) is larger than the sample "
+                f"({lat.length_m:g} m x {lat.width_m:g} m)",
+            )
+        )
         return problems
     one = math.pi * d * d / 4 / (lat.length_m * lat.width_m)
     if one / 2 > v.tolerance:
-        problems.append(("voids.diameter_m",
-                         f"one void of {d:g} m is {one:.4f} of the sample area, so the porosity "
-                         f"cannot be met within voids.tolerance = {v.tolerance:g}; use smaller "
-                         f"voids, a larger sample or a larger tolerance"))
+        problems.append(
+            (
+                "voids.diameter_m",
+                f"one void of {d:g} m is {one:.4f} of the sample area, so the porosity "
+                f"cannot be met within voids.tolerance = {v.tolerance:g}; use smaller "
+                f"voids, a larger sample or a larger tolerance",
+            )
+        )
     usable = (lat.length_m - d) / lat.length_m  # centres stay a radius inside the faces
     reachable = RSA_PRACTICAL_COVERAGE * (d / (d + g)) ** 2 * usable
     if v.porosity > reachable:
-        problems.append(("voids.porosity",
-                         f"got {v.porosity:g}; random non-overlapping voids of {d:g} m with gap "
-                         f"{g:g} m cannot be packed beyond about {reachable:.3f} in this sample"))
+        problems.append(
+            (
+                "voids.porosity",
+                f"got {v.porosity:g}; random non-overlapping voids of {d:g} m with gap "
+                f"{g:g} m cannot be packed beyond about {reachable:.3f} in this sample",
+            )
+        )
     return problems
 
 

@@ -43,12 +43,16 @@ def sample_figure(sample) -> Figure:
     ax.imshow(img, origin="lower", extent=extent, interpolation="nearest", aspect="equal")
     ax.set_xlabel("x (mm, from the sample's left face)")
     ax.set_ylabel("y (mm)")
-    ax.set_title(f"{sample.n_particles:,} particles, porosity {sample.porosity:.4f}, "
-                 f"{len(sample.void_diameter_m)} voids, {sample.n_grains} grains, "
-                 f"GB bonds {sample.gb_bond_fraction:.3f}", fontsize=10)
+    ax.set_title(
+        f"{sample.n_particles:,} particles, porosity {sample.porosity:.4f}, "
+        f"{len(sample.void_diameter_m)} voids, {sample.n_grains} grains, "
+        f"GB bonds {sample.gb_bond_fraction:.3f}",
+        fontsize=10,
+    )
     names = {1: "piston", 2: "flyer", 3: "trap"}
-    handles = [Patch(color=REGION_COLOURS[r], label=names[r]) for r in names
-               if np.any(sample.region == r)]
+    handles = [
+        Patch(color=REGION_COLOURS[r], label=names[r]) for r in names if np.any(sample.region == r)
+    ]
     handles.append(Patch(facecolor="white", edgecolor="k", label="void"))
     ax.legend(handles=handles, loc="upper right", fontsize=8, framealpha=0.9)
     return fig

@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
+import re
 import tomllib
 import types
 import typing
@@ -95,10 +96,11 @@ def parse_toml_text(text: str, source: str) -> dict:
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        line, col = getattr(exc, "lineno", None), getattr(exc, "colno", None)
-        msg = getattr(exc, "msg", str(exc))
-        if line is None:  # Python < 3.13 keeps the position only in the text
+        # Python 3.11/3.12 keep the position only in the text: "... (at line 3, column 12)"
+        m = re.search(r"^(.*?)\s*\(at line (\d+), column (\d+)\)", str(exc))
+        if m is None:
             raise ConfigError([("", f"TOML syntax error: {exc}")], source) from None
+        msg, line, col = m.groups()
         raise ConfigError(
             [("", f"TOML syntax error at line {line}, column {col}: {msg}")],
             f"{source}:{line}:{col}",
@@ -285,14 +287,29 @@ def reference_rows(cls: type, path: str = "") -> list[dict]:
         dotted = _join(path, f.name)
         tp = hints[f.name]
         if "section_doc" in f.metadata:
-            rows.append({"key": f"[{dotted}]", "type": "table", "unit": "", "default": "",
-                         "allowed": "", "doc": f.metadata["section_doc"]})
+            rows.append(
+                {
+                    "key": f"[{dotted}]",
+                    "type": "table",
+                    "unit": "",
+                    "default": "",
+                    "allowed": "",
+                    "doc": f.metadata["section_doc"],
+                }
+            )
             rows.extend(reference_rows(tp, dotted))
             continue
         spec: Spec = f.metadata["spec"]
-        rows.append({"key": dotted, "type": _type_name(tp), "unit": spec.unit,
-                     "default": _default_text(f.default), "allowed": _allowed(tp, spec),
-                     "doc": spec.doc})
+        rows.append(
+            {
+                "key": dotted,
+                "type": _type_name(tp),
+                "unit": spec.unit,
+                "default": _default_text(f.default),
+                "allowed": _allowed(tp, spec),
+                "doc": spec.doc,
+            }
+        )
         origin, args = get_origin(tp), get_args(tp)
         if origin is tuple:
             rows.extend(reference_rows(args[0], f"{dotted}[]"))
@@ -337,10 +354,16 @@ def _default_text(v: Any) -> str:
     return str(v)
 
 
+def _cell(text: str) -> str:
+    """A Markdown table cell: one line, literal pipes escaped (choices come escaped)."""
+    text = text.replace("\n", " ")
+    return text if " \\| " in text else text.replace("|", "\\|")
+
+
 def reference_markdown(cls: type) -> str:
     """The schema as a Markdown table (what the README's config reference holds)."""
     lines = ["| key | type | unit | default | allowed | meaning |", "|---|---|---|---|---|---|"]
     for r in reference_rows(cls):
         cells = [f"`{r['key']}`", r["type"], r["unit"], r["default"], r["allowed"], r["doc"]]
-        lines.append("| " + " | ".join(c.replace("\n", " ") for c in cells) + " |")
+        lines.append("| " + " | ".join(_cell(c) for c in cells) + " |")
     return "\n".join(lines) + "\n"

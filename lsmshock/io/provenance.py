@@ -9,8 +9,11 @@ from importlib import metadata
 
 def versions() -> dict[str, str]:
     """Versions of lsmshock, Python and the numerical stack (absent ones as "missing")."""
-    out = {"lsmshock": _version("lsmshock"), "python": sys.version.split()[0],
-           "platform": platform.platform()}
+    out = {
+        "lsmshock": _version("lsmshock"),
+        "python": sys.version.split()[0],
+        "platform": platform.platform(),
+    }
     for pkg in ("numpy", "scipy", "numba", "h5py", "tomli-w"):
         out[pkg] = _version(pkg)
     return out

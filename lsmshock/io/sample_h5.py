@@ -39,12 +39,21 @@ LAYOUT = {
     "grain_seed_m": ("grains/seed_m", "m"),
     "grain_orientation_deg": ("grains/orientation_deg", "deg"),
 }
-SCALARS = {"spacing_m": float, "thickness_m": float, "length_m": float, "width_m": float,
-           "n_rows": int, "n_cols": int, "sample_col0": int, "porosity": float}
+SCALARS = {
+    "spacing_m": float,
+    "thickness_m": float,
+    "length_m": float,
+    "width_m": float,
+    "n_rows": int,
+    "n_cols": int,
+    "sample_col0": int,
+    "porosity": float,
+}
 
 
-def write_sample(path: str | Path, sample: Sample, config_toml: str, seed: int,
-                 versions: dict) -> None:
+def write_sample(
+    path: str | Path, sample: Sample, config_toml: str, seed: int, versions: dict
+) -> None:
     """Write ``sample`` to ``path`` (overwritten)."""
     with h5py.File(path, "w", track_order=True) as f:
         f.attrs["format"] = FORMAT
@@ -62,8 +71,13 @@ def write_sample(path: str | Path, sample: Sample, config_toml: str, seed: int,
             if a is None:
                 continue
             big = a.size > 4096
-            ds = f.create_dataset(where, data=a, compression="gzip" if big else None,
-                                  compression_opts=1 if big else None, shuffle=big)
+            ds = f.create_dataset(
+                where,
+                data=a,
+                compression="gzip" if big else None,
+                compression_opts=1 if big else None,
+                shuffle=big,
+            )
             ds.attrs["unit"] = unit
 
 
@@ -73,10 +87,14 @@ def read_sample(path: str | Path) -> Sample:
         if f.attrs.get("format") != FORMAT:
             raise ValueError(f"{path}: not an lsmshock sample file")
         if int(f.attrs["format_version"]) > FORMAT_VERSION:
-            raise ValueError(f"{path}: sample format {f.attrs['format_version']} is newer "
-                             f"than this lsmshock reads ({FORMAT_VERSION})")
-        arrays = {name: (np.asarray(f[where]) if where in f else None)
-                  for name, (where, _) in LAYOUT.items()}
+            raise ValueError(
+                f"{path}: sample format {f.attrs['format_version']} is newer "
+                f"than this lsmshock reads ({FORMAT_VERSION})"
+            )
+        arrays = {
+            name: (np.asarray(f[where]) if where in f else None)
+            for name, (where, _) in LAYOUT.items()
+        }
         scalars = {name: tp(f.attrs[name]) for name, tp in SCALARS.items()}
         stored = str(f.attrs["content_sha256"])
     sample = Sample(**arrays, **scalars)

@@ -67,9 +67,21 @@ class Sample:
     sample_col0: int
     porosity: float
 
-    ARRAYS = ("position_m", "region", "lattice_row", "lattice_col", "bonds", "bond_class",
-              "bond_threshold_j", "void_center_m", "void_diameter_m", "void_sites",
-              "grain_id", "grain_seed_m", "grain_orientation_deg")
+    ARRAYS = (
+        "position_m",
+        "region",
+        "lattice_row",
+        "lattice_col",
+        "bonds",
+        "bond_class",
+        "bond_threshold_j",
+        "void_center_m",
+        "void_diameter_m",
+        "void_sites",
+        "grain_id",
+        "grain_seed_m",
+        "grain_orientation_deg",
+    )
 
     @property
     def n_particles(self) -> int:
@@ -122,8 +134,9 @@ class Sample:
         }
 
 
-def build_sample(cfg: Config, progress: Callable[[str], None] | None = None
-                 ) -> tuple[Sample, list[str]]:
+def build_sample(
+    cfg: Config, progress: Callable[[str], None] | None = None
+) -> tuple[Sample, list[str]]:
     """Build the sample of ``cfg``; returns it with notes for the user (e.g. the width
     rounded to an even row count). Raises ``PorosityUnreachable``."""
     say = progress or (lambda _msg: None)
@@ -140,8 +153,10 @@ def build_sample(cfg: Config, progress: Callable[[str], None] | None = None
     columns += [(REGION_SAMPLE, n_sample), (REGION_TRAP, round(ld.trap_length_m / l))]
     grid = make_grid(l, n_rows, columns)
     if abs(grid.width_m - lat.width_m) > 1e-3 * l:
-        notes.append(f"lattice.width_m = {lat.width_m:g} m set to {grid.width_m:.6g} m: "
-                     f"{n_rows} rows (a periodic triangular lattice needs an even count)")
+        notes.append(
+            f"lattice.width_m = {lat.width_m:g} m set to {grid.width_m:.6g} m: "
+            f"{n_rows} rows (a periodic triangular lattice needs an even count)"
+        )
     say(f"lattice: {n_rows} rows x {grid.n_cols} columns")
 
     alive = np.ones(grid.n_rows * grid.n_cols, dtype=bool)
@@ -164,22 +179,37 @@ def build_sample(cfg: Config, progress: Callable[[str], None] | None = None
     if cfg.grains.enabled:
         say("grains: Voronoi tessellation")
         rng = np.random.default_rng([cfg.seed, STAGE_GRAINS])
-        box = (float(grid.site_x(np.zeros(1), np.zeros(1))[0]) - l / 2,
-               float(grid.site_x(np.ones(1), np.full(1, grid.n_cols - 1))[0]) + l / 2)
+        box = (
+            float(grid.site_x(np.zeros(1), np.zeros(1))[0]) - l / 2,
+            float(grid.site_x(np.ones(1), np.full(1, grid.n_cols - 1))[0]) + l / 2,
+        )
         grain_id, seeds, orient = gr.voronoi_grains(
-            np.column_stack([grid.site_x(rows, cols), y]), box, grid.width_m,
-            cfg.grains.size_m, rng)
+            np.column_stack([grid.site_x(rows, cols), y]), box, grid.width_m, cfg.grains.size_m, rng
+        )
 
     say("bonds")
     bonds, bond_class, threshold = _bonds(cfg, grid, alive, grain_id, orient)
     sample = Sample(
-        position_m=position, region=region, lattice_row=rows.astype(np.int32),
-        lattice_col=cols.astype(np.int32), bonds=bonds, bond_class=bond_class,
-        bond_threshold_j=threshold, void_center_m=centres, void_diameter_m=diameters,
+        position_m=position,
+        region=region,
+        lattice_row=rows.astype(np.int32),
+        lattice_col=cols.astype(np.int32),
+        bonds=bonds,
+        bond_class=bond_class,
+        bond_threshold_j=threshold,
+        void_center_m=centres,
+        void_diameter_m=diameters,
         void_sites=np.array([len(c) for c in carved], dtype=np.int64),
-        grain_id=grain_id, grain_seed_m=seeds, grain_orientation_deg=orient,
-        spacing_m=l, thickness_m=cfg.thickness_m, length_m=n_sample * l,
-        width_m=grid.width_m, n_rows=n_rows, n_cols=grid.n_cols, sample_col0=grid.col0,
+        grain_id=grain_id,
+        grain_seed_m=seeds,
+        grain_orientation_deg=orient,
+        spacing_m=l,
+        thickness_m=cfg.thickness_m,
+        length_m=n_sample * l,
+        width_m=grid.width_m,
+        n_rows=n_rows,
+        n_cols=grid.n_cols,
+        sample_col0=grid.col0,
         porosity=porosity,
     )
     return sample, notes
@@ -190,15 +220,15 @@ def _voids(cfg: Config, grid, say) -> tuple[np.ndarray, np.ndarray, list[np.ndar
     if v.explicit:
         centres = np.array([[e.x_m, e.y_m % grid.width_m] for e in v.explicit], dtype=float)
         diameters = np.array([e.diameter_m for e in v.explicit], dtype=float)
-        carved = [vd.carve(grid, cx, cy, d) for (cx, cy), d in zip(centres, diameters,
-                                                                     strict=True)]
+        carved = [vd.carve(grid, cx, cy, d) for (cx, cy), d in zip(centres, diameters, strict=True)]
         return centres, diameters, carved
     if v.porosity <= 0:
         return np.zeros((0, 2)), np.zeros(0), []
     say(f"voids: random placement to porosity {v.porosity:g}")
     rng = np.random.default_rng([cfg.seed, STAGE_VOIDS])
-    centres, carved = vd.place_random(grid, v.porosity, v.diameter_m, v.min_gap_m,
-                                      v.tolerance, v.max_attempts, rng)
+    centres, carved = vd.place_random(
+        grid, v.porosity, v.diameter_m, v.min_gap_m, v.tolerance, v.max_attempts, rng
+    )
     return centres, np.full(len(centres), v.diameter_m), carved
 
 
@@ -219,6 +249,12 @@ def _bonds(cfg: Config, grid, alive: np.ndarray, grain_id, orient):
     if grain_id is None:
         return (bonds, np.zeros(len(bonds), np.uint8), np.full(len(bonds), u_grain))
     u_hagb = gr.bond_threshold(fr.gb_energy_j_m2, l, t)
-    cls, thr = gr.classify_bonds(grain_id[bonds[:, 0]], grain_id[bonds[:, 1]], orient,
-                                 fr.gb_critical_angle_deg, u_grain, u_hagb)
+    cls, thr = gr.classify_bonds(
+        grain_id[bonds[:, 0]],
+        grain_id[bonds[:, 1]],
+        orient,
+        fr.gb_critical_angle_deg,
+        u_grain,
+        u_hagb,
+    )
     return bonds, cls, thr

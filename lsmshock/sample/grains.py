@@ -16,12 +16,18 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 BOND_GRAIN, BOND_LOW_ANGLE_GB, BOND_HIGH_ANGLE_GB = 0, 1, 2
-BOND_CLASS_NAMES = {BOND_GRAIN: "grain", BOND_LOW_ANGLE_GB: "low_angle_gb",
-                    BOND_HIGH_ANGLE_GB: "high_angle_gb"}
+BOND_CLASS_NAMES = {
+    BOND_GRAIN: "grain",
+    BOND_LOW_ANGLE_GB: "low_angle_gb",
+    BOND_HIGH_ANGLE_GB: "high_angle_gb",
+}
 
 
 def voronoi_grains(
-    xy: np.ndarray, box_x: tuple[float, float], height: float, size: float,
+    xy: np.ndarray,
+    box_x: tuple[float, float],
+    height: float,
+    size: float,
     rng: np.random.Generator,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Assign sites ``xy`` (n, 2) to the nearest of ``round(area/size^2)`` random seeds,
@@ -54,14 +60,19 @@ def bond_threshold(gc: float, spacing: float, thickness: float) -> float:
 
 
 def classify_bonds(
-    grain_a: np.ndarray, grain_b: np.ndarray, orientation_deg: np.ndarray,
-    critical_deg: float, u_grain: float, u_hagb: float,
+    grain_a: np.ndarray,
+    grain_b: np.ndarray,
+    orientation_deg: np.ndarray,
+    critical_deg: float,
+    u_grain: float,
+    u_hagb: float,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Bond class (grain / low-angle GB / high-angle GB) and threshold (J) per bond."""
     theta = misorientation_deg(orientation_deg[grain_a], orientation_deg[grain_b])
     gb = grain_a != grain_b
-    cls = np.where(gb, np.where(theta < critical_deg, BOND_LOW_ANGLE_GB, BOND_HIGH_ANGLE_GB),
-                   BOND_GRAIN).astype(np.uint8)
+    cls = np.where(
+        gb, np.where(theta < critical_deg, BOND_LOW_ANGLE_GB, BOND_HIGH_ANGLE_GB), BOND_GRAIN
+    ).astype(np.uint8)
     drop = (u_grain - u_hagb) * read_shockley(theta / critical_deg)
     threshold = np.where(gb, u_grain - drop, u_grain)
     return cls, threshold

@@ -16,8 +16,12 @@ from dataclasses import dataclass
 import numpy as np
 
 REGION_SAMPLE, REGION_PISTON, REGION_FLYER, REGION_TRAP = 0, 1, 2, 3
-REGION_NAMES = {REGION_SAMPLE: "sample", REGION_PISTON: "piston", REGION_FLYER: "flyer",
-                REGION_TRAP: "trap"}
+REGION_NAMES = {
+    REGION_SAMPLE: "sample",
+    REGION_PISTON: "piston",
+    REGION_FLYER: "flyer",
+    REGION_TRAP: "trap",
+}
 MIN_ROWS = 4
 
 
@@ -72,7 +76,8 @@ def bondable(region_a: np.ndarray, region_b: np.ndarray) -> np.ndarray:
     flyer / sample / trap interfaces carry contact only (MODEL.md §2, §5)."""
     same = region_a == region_b
     piston = ((region_a == REGION_PISTON) & (region_b == REGION_SAMPLE)) | (
-        (region_b == REGION_PISTON) & (region_a == REGION_SAMPLE))
+        (region_b == REGION_PISTON) & (region_a == REGION_SAMPLE)
+    )
     return same | piston
 
 

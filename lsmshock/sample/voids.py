@@ -47,7 +47,12 @@ def carve(grid: Grid, cx: float, cy: float, d: float) -> np.ndarray:
 
 
 def place_random(
-    grid: Grid, porosity: float, d: float, gap: float, tolerance: float, max_attempts: int,
+    grid: Grid,
+    porosity: float,
+    d: float,
+    gap: float,
+    tolerance: float,
+    max_attempts: int,
     rng: np.random.Generator,
 ) -> tuple[np.ndarray, list[np.ndarray]]:
     """Random voids to ``porosity``; returns (centres (k, 2) in m, carved ids per void)."""
@@ -80,7 +85,8 @@ def place_random(
         raise PorosityUnreachable(
             f"placed {len(centres)} voids (porosity {removed / n_sites:.4f}) in {attempts} "
             f"attempts without reaching {porosity:g} +- {tolerance:g}; lower the porosity "
-            f"or the gap, use smaller voids, or raise voids.max_attempts")
+            f"or the gap, use smaller voids, or raise voids.max_attempts"
+        )
     return np.array(centres, dtype=np.float64).reshape(-1, 2), carved
 
 

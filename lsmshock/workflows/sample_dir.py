@@ -12,9 +12,9 @@ from lsmshock.io.sample_h5 import write_sample
 from lsmshock.sample import Sample, build_sample
 
 
-def write_sample_dir(cfg: Config, out: Path, plot: bool = True,
-                     progress: Callable[[str], None] | None = None
-                     ) -> tuple[Sample, list[str]]:
+def write_sample_dir(
+    cfg: Config, out: Path, plot: bool = True, progress: Callable[[str], None] | None = None
+) -> tuple[Sample, list[str]]:
     """Build the sample of ``cfg`` into the existing directory ``out``.
 
     Files: ``config.toml`` (resolved config), ``sample.h5``, ``sample.json`` (summary
@@ -30,8 +30,9 @@ def write_sample_dir(cfg: Config, out: Path, plot: bool = True,
     with atomic_path(out / "sample.h5") as tmp:
         write_sample(tmp, sample, toml_text, cfg.seed, vers)
     summary = sample.summary()
-    summary.update({"seed": cfg.seed, "target_porosity": cfg.voids.porosity,
-                    "notes": notes, "versions": vers})
+    summary.update(
+        {"seed": cfg.seed, "target_porosity": cfg.voids.porosity, "notes": notes, "versions": vers}
+    )
     write_json(out / "sample.json", summary)
     if plot:
         say("drawing sample.png")

@@ -1,0 +1,29 @@
+"""Shared helpers: small configs built from the defaults plus overrides."""
+
+from __future__ import annotations
+
+import pytest
+
+from lsmshock.config import load_config
+from lsmshock.sample import build_sample
+
+SMALL = [
+    "lattice.length_m=150e-6",
+    "lattice.width_m=80e-6",
+    "grains.size_m=8e-6",
+    "voids.diameter_m=6e-6",
+    "voids.porosity=0.08",
+]
+
+
+def small_config(*extra: str):
+    return load_config(None, [*SMALL, *extra])
+
+
+def small_sample(*extra: str):
+    return build_sample(small_config(*extra))[0]
+
+
+@pytest.fixture(scope="session")
+def porous_sample():
+    return small_sample()
