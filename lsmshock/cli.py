@@ -22,6 +22,7 @@ app = typer.Typer(
     help=(
         "Lattice-spring simulation of shock compression in porous, brittle ceramics.\n\n"
         "Examples:\n\n"
+        "  lsmshock run configs/small.toml --out runs/small\n\n"
         "  lsmshock build-sample configs/small.toml --out runs/small-sample\n\n"
         "  lsmshock config show configs/pzt_9p3.toml --set voids.porosity=0.12\n\n"
         "  lsmshock config reference"
@@ -128,6 +129,126 @@ def build_sample_cmd(
         f"porosity {sample.porosity:.4f}, {len(sample.void_diameter_m)} voids, "
         f"{sample.n_grains} grains, GB bond fraction {sample.gb_bond_fraction:.3f}"
     )
+
+
+@app.command("run")
+def run_cmd(
+    config: ConfigArg,
+    out: Annotated[
+        Path | None, typer.Option(help="Run directory [default: runs/<config name>].")
+    ] = None,
+    set_: SetOption = None,
+    sample: Annotated[
+        Path | None,
+        typer.Option(help="Use this sample.h5 instead of building one from the config."),
+    ] = None,
+    overwrite: Annotated[bool, typer.Option(help="Replace an existing run directory.")] = False,
+    resume: Annotated[
+        bool, typer.Option(help="Continue an interrupted run from its last checkpoint.")
+    ] = False,
+    threads: Annotated[
+        int | None, typer.Option(min=1, help="Numba threads [default: all cores].")
+    ] = None,
+) -> None:
+    """Run the lattice-spring shock simulation of a config into its own directory.
+
+    Writes config.toml, sample.h5/json/png, frames.h5 (+ frames.xdmf for ParaView),
+    series.csv, run.json, log.txt and checkpoint.npz. Exit codes: 0 completed, 2 bad
+    input, 3 blow-up, 130 interrupted (continue with --resume).
+
+    Example: lsmshock run configs/small.toml --set run.duration_s=20e-9
+    """
+    cfg = _load(config, set_)
+    if overwrite and resume:
+        _err("error: --overwrite and --resume exclude each other")
+        raise typer.Exit(EXIT_BAD_INPUT)
+    from lsmshock.io.outdir import OutputExists, prepare_dir
+    from lsmshock.sample import PorosityUnreachable
+    from lsmshock.solver import TimeStepTooLarge
+    from lsmshock.workflows.run import ResumeMismatch, run_directory
+    from lsmshock.workflows.sample_dir import write_sample_dir
+
+    target = out if out is not None else Path("runs") / config.stem
+    t0 = time.perf_counter()
+
+    def say(msg: str) -> None:
+        _err(f"[{time.perf_counter() - t0:7.1f} s] {msg}")
+
+    try:
+        if not resume:
+            target = prepare_dir(target, overwrite)
+            if sample is None:
+                write_sample_dir(cfg, target, progress=say)
+            else:
+                _copy_sample(sample, target)
+        elif not target.is_dir():
+            raise ResumeMismatch(f"{target} does not exist")
+        bar = _ProgressBar()
+        result = run_directory(
+            cfg, target, resume=resume, threads=threads, say=say, progress=bar.update
+        )
+        bar.close()
+    except (OutputExists, ResumeMismatch, TimeStepTooLarge) as exc:
+        _err(f"error: {exc}")
+        raise typer.Exit(EXIT_BAD_INPUT) from None
+    except PorosityUnreachable as exc:
+        _err(f"config error: voids.porosity: {exc}")
+        raise typer.Exit(EXIT_BAD_INPUT) from None
+    if result.status != "completed":
+        _err(result.message)
+    typer.echo(
+        f"{target}: {result.status}, {result.summary['step']:,} steps, "
+        f"{result.summary['bond_updates_per_s']:.3g} bond-updates/s"
+    )
+    raise typer.Exit(result.exit_code)
+
+
+def _copy_sample(sample: Path, target: Path) -> None:
+    """Copy a given sample.h5 (and the sample.json beside it) into the run directory."""
+    import shutil
+
+    if not sample.is_file():
+        from lsmshock.io.outdir import OutputExists
+
+        raise OutputExists(f"--sample {sample}: no such file")
+    shutil.copyfile(sample, target / "sample.h5")
+    if (sample.parent / "sample.json").is_file():
+        shutil.copyfile(sample.parent / "sample.json", target / "sample.json")
+
+
+class _ProgressBar:
+    """One progress line on stderr: steps, simulated ns, ETA, broken bonds.
+
+    On a terminal the line is redrawn in place; otherwise a line is printed at most
+    every 10 s, so logs of batch jobs stay short.
+    """
+
+    def __init__(self):
+        self.tty = sys.stderr.isatty()
+        self.last = 0.0
+        self.broken = 0
+
+    def update(self, p: dict) -> None:
+        if p["broken_bonds"] is not None:
+            self.broken = p["broken_bonds"]
+        now = time.perf_counter()
+        if not self.tty and now - self.last < 10 and p["step"] < p["total"]:
+            return
+        self.last = now
+        rate = p["stepped"] / p["wall_s"] if p["wall_s"] > 0 else 0.0
+        eta = (p["total"] - p["step"]) / rate if rate > 0 else float("nan")
+        frac = p["step"] / p["total"]
+        bar = "#" * int(30 * frac) + "-" * (30 - int(30 * frac))
+        line = (
+            f"[{bar}] {p['step']:,}/{p['total']:,} steps  {p['time_s'] * 1e9:8.2f} ns  "
+            f"ETA {eta:6.0f} s  broken {self.broken:,}"
+        )
+        sys.stderr.write(("\r" + line) if self.tty else line + "\n")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.tty:
+            sys.stderr.write("\n")
 
 
 @config_app.command("reference")

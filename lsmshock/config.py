@@ -143,6 +143,61 @@ class Loading:
     trap_length_m: float = key(
         0.0, "momentum trap behind the sample (contact only); 0: none", unit="m", ge=0
     )
+    velocity_m_s: float = key(
+        100.0, "piston velocity v_p, or flyer impact velocity v_f", unit="m/s", ge=0, le=1e4
+    )
+    right_boundary: Literal["free", "absorbing"] = key(
+        "free", "right end: free, or an impedance-matched dashpot (rho c_L, rho c_T per area)"
+    )
+
+
+@dataclass(frozen=True)
+class Contact:
+    friction: float = key(0.3, "Coulomb friction coefficient mu_f", ge=0, le=2)
+    skin: float = key(
+        0.3,
+        "pair-list skin as a fraction of the spacing (list cutoff = l (1 + skin))",
+        gt=0,
+        le=2,
+    )
+    rebuild_after_steps: int = key(
+        10, "rebuild the pair list this many steps after bonds break", ge=1, le=100000
+    )
+
+
+@dataclass(frozen=True)
+class Run:
+    duration_s: float = key(800e-9, "simulated time", unit="s", gt=0)
+    dt_s: float | None = key(
+        None,
+        "time step; unset: dt_safety x the stability bound (a larger dt is refused)",
+        unit="s",
+        gt=0,
+    )
+    dt_safety: float = key(
+        0.2,
+        "dt as a fraction of the bound sqrt(2 m / sum_j |k_ij|) (MODEL.md §7)",
+        gt=0,
+        le=1,
+    )
+    chunk_steps: int = key(
+        200,
+        "steps per compiled chunk between progress, health and output checks",
+        ge=1,
+        le=1_000_000,
+    )
+    runaway_factor: float = key(
+        10.0,
+        "blow-up when kinetic + elastic energy exceeds this times the energy put in",
+        gt=1,
+    )
+
+
+@dataclass(frozen=True)
+class Output:
+    series_interval_s: float = key(1e-9, "interval of series.csv rows", unit="s", gt=0)
+    frame_interval_s: float = key(20e-9, "interval of frames.h5 snapshots", unit="s", gt=0)
+    bond_forces: bool = key(False, "also store the per-slot bond forces in frames.h5")
 
 
 @dataclass(frozen=True)
@@ -157,6 +212,9 @@ class Config:
     fracture: Fracture = section(Fracture, "bond thresholds (MODEL.md §2, §4)")
     model: Model = section(Model, "elasticity model of the springs (MODEL.md §3)")
     loading: Loading = section(Loading, "piston, flyer, momentum trap (MODEL.md §2, §6)")
+    contact: Contact = section(Contact, "contact of unbonded particles (MODEL.md §5)")
+    run: Run = section(Run, "time integration (MODEL.md §7)")
+    output: Output = section(Output, "what the run directory records (MODEL.md §8)")
 
     @property
     def thickness_m(self) -> float:

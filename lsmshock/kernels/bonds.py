@@ -1,0 +1,93 @@
+"""Seed-law bond forces with the fracture check, gathered per particle (MODEL.md §3a, §4).
+
+For slot k of particle i with neighbour j and d = u_j − u_i (m):
+
+    f_i += S[k, m] d                               (N)
+    δn = d · n_k,  δs = d · s_k,  s_k = n_k rotated by +90°
+    U = ½ kn ⟨δn⟩₊² + ½ ks δs²                     (J)
+
+and the bond breaks for good when U ≥ U_s (its slot bit is cleared and it carries no
+force from that step on). Both ends compute U with bitwise-equal operands (n_{k+3} = −n_k,
+kn/ks copied), so they agree without talking to each other.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import prange
+
+from lsmshock.kernels import njit
+
+
+@njit(parallel=True)
+def bond_forces(u, nbr, tri, intact, thr, uniform_thr, blocks, knks, dirs, f, n_broke):
+    """Write bond forces into ``f`` (n, 2); clear the ``intact`` bits of bonds that break
+    and write how many slots of each particle broke into ``n_broke`` (n,) uint8."""
+    n = u.shape[0]
+    for i in prange(n):
+        fx = 0.0
+        fy = 0.0
+        bits = intact[i]
+        broke = 0
+        uix = u[i, 0]
+        uiy = u[i, 1]
+        for k in range(6):
+            if (bits >> k) & 1:
+                j = nbr[i, k]
+                dx = u[j, 0] - uix
+                dy = u[j, 1] - uiy
+                m = tri[i, k]
+                nx = dirs[k, 0]
+                ny = dirs[k, 1]
+                dn = dx * nx + dy * ny
+                ds = dy * nx - dx * ny
+                dnp = max(dn, 0.0)
+                energy = 0.5 * knks[k, m, 0] * dnp * dnp + 0.5 * knks[k, m, 1] * ds * ds
+                t = thr[0, 0] if uniform_thr else thr[i, k]
+                if energy >= t:
+                    bits &= ~np.uint8(1 << k)
+                    broke += 1
+                else:
+                    fx += blocks[k, m, 0, 0] * dx + blocks[k, m, 0, 1] * dy
+                    fy += blocks[k, m, 1, 0] * dx + blocks[k, m, 1, 1] * dy
+        f[i, 0] = fx
+        f[i, 1] = fy
+        intact[i] = bits
+        n_broke[i] = broke
+
+
+@njit(parallel=True)
+def count_broken(n_broke):
+    """Σ n_broke (an integer sum: the same for any thread count)."""
+    total = 0
+    for i in prange(n_broke.shape[0]):
+        total += n_broke[i]
+    return total
+
+
+@njit(parallel=True)
+def bond_virial(u, nbr, tri, intact, blocks, dirs, spacing, out):
+    """Σ_j r_ij ⊗ f_ij per particle over intact bonds, as (xx, yy, xy) in ``out`` (n, 3),
+    r_ij = l n_k + u_j − u_i the current bond vector (N m). No fracture check here."""
+    n = u.shape[0]
+    for i in prange(n):
+        sxx = 0.0
+        syy = 0.0
+        sxy = 0.0
+        bits = intact[i]
+        for k in range(6):
+            if (bits >> k) & 1:
+                j = nbr[i, k]
+                dx = u[j, 0] - u[i, 0]
+                dy = u[j, 1] - u[i, 1]
+                m = tri[i, k]
+                fx = blocks[k, m, 0, 0] * dx + blocks[k, m, 0, 1] * dy
+                fy = blocks[k, m, 1, 0] * dx + blocks[k, m, 1, 1] * dy
+                rx = spacing * dirs[k, 0] + dx
+                ry = spacing * dirs[k, 1] + dy
+                sxx += rx * fx
+                syy += ry * fy
+                sxy += 0.5 * (rx * fy + ry * fx)
+        out[i, 0] = sxx
+        out[i, 1] = syy
+        out[i, 2] = sxy

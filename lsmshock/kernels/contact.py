@@ -1,0 +1,190 @@
+"""Contact between unbonded particles: repulsion and capped Coulomb friction (MODEL.md §5).
+
+For two particles closer than l that share no intact bond, with r̂ from i to j:
+
+    f_i = −kn (l − r) r̂ + min(μ kn (l − r), c_cap |v_t|) v̂_t,   v_t the tangential part
+    of v_j − v_i,  c_cap = m / (12 Δt),
+
+so friction drags i along with j and never exceeds μ f_n. The cap keeps the explicit
+scheme stable at low slip speed: a pair's friction cannot reverse its slip within one
+step even with six contacts (c_cap Δt / m = 1/12), where a plain regularised Coulomb law
+of small slip velocity is a stiff damper that blows up (c Δt / m > 2).
+Only particles that miss a bond can touch a non-neighbour, so the candidate list holds
+just those; a serial cell list (cells of at least the cutoff) builds the pair list in a
+fixed order, so the result does not depend on the thread count.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import prange
+
+from lsmshock.kernels import njit
+
+
+@njit()
+def build_pairs(xy, cand, cutoff, width):
+    """Pair list of candidates closer than ``cutoff`` (periodic y of period ``width``).
+
+    Returns CSR arrays (offsets (c + 1,), partners (p,)) indexed by candidate position:
+    partners of ``cand[c]`` are ``partners[offsets[c]:offsets[c + 1]]`` (particle ids).
+    """
+    c = cand.shape[0]
+    offsets = np.zeros(c + 1, np.int64)
+    if c == 0:
+        return offsets, np.zeros(0, np.int64)
+    xmin = xy[cand[0], 0]
+    xmax = xmin
+    for a in range(c):
+        x = xy[cand[a], 0]
+        xmin = min(xmin, x)
+        xmax = max(xmax, x)
+    nx = max(1, int((xmax - xmin) / cutoff))
+    ny = max(1, int(width / cutoff))
+    cell_w = max((xmax - xmin) / nx, 1e-300)
+    cell = np.empty(c, np.int64)
+    for a in range(c):
+        i = cand[a]
+        cx = min(int((xy[i, 0] - xmin) / cell_w), nx - 1)
+        cy = int((xy[i, 1] % width) / width * ny) % ny
+        cell[a] = cx * ny + cy
+    order = np.argsort(cell, kind="mergesort")
+    start = np.zeros(nx * ny + 1, np.int64)
+    for a in range(c):
+        start[cell[a] + 1] += 1
+    for q in range(nx * ny):
+        start[q + 1] += start[q]
+    counts = np.zeros(c, np.int64)
+    cap = 16 * c
+    partners = np.empty(cap, np.int64)
+    p = 0
+    cut2 = cutoff * cutoff
+    for a in range(c):
+        i = cand[a]
+        q = cell[a]
+        cx, cy = q // ny, q % ny
+        for ddx in range(-1, 2):
+            qx = cx + ddx
+            if qx < 0 or qx >= nx:
+                continue
+            for t in range(3 if ny >= 3 else ny):  # every cell once, also when ny < 3
+                qy = (cy + t - 1) % ny if ny >= 3 else t
+                qq = qx * ny + qy
+                for s in range(start[qq], start[qq + 1]):
+                    b = order[s]
+                    j = cand[b]
+                    if j == i:
+                        continue
+                    rx = xy[j, 0] - xy[i, 0]
+                    ry = xy[j, 1] - xy[i, 1]
+                    ry -= width * math.floor(ry / width + 0.5)
+                    if rx * rx + ry * ry < cut2:
+                        if p == cap:
+                            cap *= 2
+                            grown = np.empty(cap, np.int64)
+                            grown[:p] = partners[:p]
+                            partners = grown
+                        partners[p] = j
+                        p += 1
+                        counts[a] += 1
+        offsets[a + 1] = p
+    return offsets, partners[:p]
+
+
+@njit(parallel=True)
+def contact_forces(
+    x0,
+    u,
+    v,
+    cand,
+    offsets,
+    partners,
+    nbr,
+    intact,
+    kn,
+    mu,
+    c_cap,
+    spacing,
+    width,
+    f,
+    power,
+    energy,
+    virial,
+    want_virial,
+):
+    """Add contact forces to ``f`` for candidates; per candidate write the friction power
+    dissipated (W, half of each pair) into ``power`` and the contact energy (J, half of
+    ½ kn (l − r)² per pair) into ``energy``; with ``want_virial`` also Σ_j r_ij ⊗ f_ij as
+    (xx, yy, xy) into ``virial`` (c, 3)."""
+    for a in prange(cand.shape[0]):
+        i = cand[a]
+        xi = x0[i, 0] + u[i, 0]
+        yi = x0[i, 1] + u[i, 1]
+        fx = 0.0
+        fy = 0.0
+        pw = 0.0
+        en = 0.0
+        wxx = 0.0
+        wyy = 0.0
+        wxy = 0.0
+        for p in range(offsets[a], offsets[a + 1]):
+            j = partners[p]
+            rx = x0[j, 0] + u[j, 0] - xi
+            ry = x0[j, 1] + u[j, 1] - yi
+            ry -= width * math.floor(ry / width + 0.5)
+            r2 = rx * rx + ry * ry
+            if r2 >= spacing * spacing or r2 == 0.0:
+                continue
+            bonded = False
+            for k in range(6):
+                if nbr[i, k] == j and (intact[i] >> k) & 1:
+                    bonded = True
+            if bonded:
+                continue
+            r = math.sqrt(r2)
+            nx = rx / r
+            ny = ry / r
+            fn = kn * (spacing - r)
+            px = -fn * nx
+            py = -fn * ny
+            en += 0.25 * kn * (spacing - r) ** 2
+            if mu > 0.0:
+                wx = v[j, 0] - v[i, 0]
+                wy = v[j, 1] - v[i, 1]
+                wn = wx * nx + wy * ny
+                tx = wx - wn * nx
+                ty = wy - wn * ny
+                vt = math.sqrt(tx * tx + ty * ty)
+                if vt > 0.0:
+                    ft = min(mu * fn, c_cap * vt) / vt
+                    px += ft * tx
+                    py += ft * ty
+                    pw += 0.5 * ft * vt * vt
+            fx += px
+            fy += py
+            if want_virial:
+                wxx += rx * px
+                wyy += ry * py
+                wxy += 0.5 * (rx * py + ry * px)
+        f[i, 0] += fx
+        f[i, 1] += fy
+        power[a] = pw
+        energy[a] = en
+        if want_virial:
+            virial[a, 0] = wxx
+            virial[a, 1] = wyy
+            virial[a, 2] = wxy
+
+
+@njit(parallel=True)
+def max_drift2(x0, u, cand, ref):
+    """Largest squared displacement of a candidate since the pair list was built."""
+    m = 0.0
+    for a in prange(cand.shape[0]):
+        i = cand[a]
+        dx = x0[i, 0] + u[i, 0] - ref[a, 0]
+        dy = x0[i, 1] + u[i, 1] - ref[a, 1]
+        m = max(m, dx * dx + dy * dy)
+    return m

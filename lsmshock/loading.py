@@ -1,0 +1,74 @@
+"""Loading and boundaries of a scene: piston, flyer, momentum trap, absorbing right end.
+
+- Piston (MODEL.md §6): the piston columns are driven at (v_p, 0); behind an elastic
+  front σ_xx = ρ c_L v_p.
+- Flyer: the flyer region starts at (v_f, 0); it meets the sample by contact.
+- Momentum trap: a region behind the sample, contact only (built with the sample).
+- Absorbing right end: a dashpot on the last column, c = ρ c h t per particle (c = c_L
+  along x, c_T along y; h t the area a particle of the column stands for), which absorbs
+  a plane wave at normal incidence without reflection.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from lsmshock.config import Config
+from lsmshock.sample import Sample
+from lsmshock.sample.lattice import REGION_FLYER, REGION_PISTON, REGION_SAMPLE
+from lsmshock.springs import lame
+
+
+@dataclass(frozen=True, eq=False)
+class Loading:
+    driven: np.ndarray  # (d,) int64 particles moved at v_drive
+    v_drive: np.ndarray  # (2,) m/s
+    v0: np.ndarray  # (n, 2) initial velocities, m/s
+    dashpot: np.ndarray  # (a,) int64 particles of the absorbing boundary
+    dashpot_c: np.ndarray  # (2,) N s/m, along x and y
+    rear: np.ndarray  # (r,) int64 the sample's last column (rear free surface)
+    impactor: np.ndarray  # (p,) int64 piston or flyer particles (their force is reported)
+
+
+def wave_speeds(cfg: Config) -> tuple[float, float]:
+    """(c_L, c_T) of the 2-D continuum: c_L = √((λ + 2μ)/ρ), c_T = √(μ/ρ) (m/s)."""
+    m = cfg.material
+    lam, mu = lame(m.youngs_modulus_pa, m.shear_modulus_pa, cfg.model.plane)
+    return math.sqrt((lam + 2 * mu) / m.density_kg_m3), math.sqrt(mu / m.density_kg_m3)
+
+
+def build_loading(sample: Sample, cfg: Config) -> Loading:
+    ld = cfg.loading
+    n = sample.n_particles
+    v0 = np.zeros((n, 2))
+    if ld.kind == "piston":
+        driven = np.flatnonzero(sample.region == REGION_PISTON)
+        v_drive = np.array([ld.velocity_m_s, 0.0])
+        impactor = driven
+    else:
+        driven = np.zeros(0, np.int64)
+        v_drive = np.zeros(2)
+        impactor = np.flatnonzero(sample.region == REGION_FLYER)
+        v0[impactor, 0] = ld.velocity_m_s
+    if ld.right_boundary == "absorbing":
+        dashpot = np.flatnonzero(sample.lattice_col == sample.n_cols - 1)
+        c_l, c_t = wave_speeds(cfg)
+        area = sample.spacing_m * math.sqrt(3) / 2 * sample.thickness_m
+        rho = cfg.material.density_kg_m3
+        dashpot_c = np.array([rho * c_l * area, rho * c_t * area])
+    else:
+        dashpot, dashpot_c = np.zeros(0, np.int64), np.zeros(2)
+    last = sample.sample_col0 + round(sample.length_m / sample.spacing_m) - 1
+    rear = np.flatnonzero((sample.lattice_col == last) & (sample.region == REGION_SAMPLE))
+    return Loading(
+        driven=driven.astype(np.int64),
+        v_drive=v_drive,
+        v0=v0,
+        dashpot=dashpot.astype(np.int64),
+        dashpot_c=dashpot_c,
+        rear=rear.astype(np.int64),
+        impactor=impactor.astype(np.int64),
+    )

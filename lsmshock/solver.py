@@ -1,0 +1,316 @@
+"""The simulation state and its stepping, chunk by chunk, with diagnostics between chunks.
+
+One step is velocity Verlet (order in ``lsmshock.kernels.integrate``). Python advances the
+state in compiled chunks; between chunks it may rebuild the contact pair list, check
+health, and read diagnostics. The pair list is rebuilt at the start of every chunk and
+whenever the kernel asks (a candidate drifted half the skin, or bonds broke), so the
+sequence of rebuilds depends only on the step count and the state: a run resumed from a
+checkpoint at a chunk boundary repeats an uninterrupted one bit for bit.
+
+State: displacements ``u`` and velocities ``v`` (n, 2), forces ``f`` of the last step,
+the intact-slot bitmask (n,), and the accumulators (work, dissipation, broken slots).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+
+import numpy as np
+
+from lsmshock.config import Config
+from lsmshock.kernels import bonds as kb
+from lsmshock.kernels import contact as kc
+from lsmshock.kernels import integrate as ki
+from lsmshock.loading import build_loading
+from lsmshock.network import build_network
+from lsmshock.sample import Sample
+from lsmshock.sample.lattice import REGION_PISTON
+
+
+class TimeStepTooLarge(ValueError):
+    """run.dt_s exceeds the stability bound of the network."""
+
+
+STATE_ARRAYS = ("u", "v", "f", "intact", "acc")
+
+
+class Simulation:
+    """A sample under a config, ready to step. ``dt_s`` and ``dt_bound_s`` in seconds."""
+
+    def __init__(self, sample: Sample, cfg: Config):
+        self.sample, self.cfg = sample, cfg
+        self.net = net = build_network(sample, cfg)
+        self.load = build_loading(sample, cfg)
+        self.dt_bound_s = net.stable_dt()
+        if cfg.run.dt_s is not None:
+            if cfg.run.dt_s > self.dt_bound_s:
+                raise TimeStepTooLarge(
+                    f"run.dt_s = {cfg.run.dt_s:g} s exceeds the stability bound "
+                    f"{self.dt_bound_s:.4g} s of this network (sqrt(2 m / sum_j |k_ij|)); "
+                    f"use run.dt_s <= {self.dt_bound_s:.4g} or leave it unset"
+                )
+            self.dt_s = cfg.run.dt_s
+        else:
+            self.dt_s = cfg.run.dt_safety * self.dt_bound_s
+        n = net.n
+        self.step = 0
+        self.u = np.zeros((n, 2))
+        self.v = self.load.v0.copy()
+        self.v[self.load.driven] = self.load.v_drive
+        self.f = np.zeros((n, 2))
+        self.intact = net.intact0.copy()
+        self.acc = np.zeros(ki.N_ACC)
+        self._n_broke = np.zeros(n, np.uint8)
+        self.not_driven = np.ones(n, bool)
+        self.not_driven[self.load.driven] = False
+        self.kinetic0_j = self.kinetic_energy()
+        c = cfg.contact
+        self._cutoff = net.spacing_m * (1 + c.skin)
+        self._half_skin2 = (0.5 * c.skin * net.spacing_m) ** 2
+        self._c_cap = net.mass_kg / (12 * self.dt_s)  # friction cap, kernels/contact.py
+        self._pairs_for(self.intact)
+        self._contact_into(self.f)  # regions may touch at t = 0
+
+    # ------------------------------------------------------------------ contact
+    def _pairs_for(self, intact: np.ndarray) -> None:
+        """Candidates (missing a bond towards a site of the scene) and their pair list."""
+        cand = np.flatnonzero(intact != self.net.lattice_bits).astype(np.int64)
+        xy = self.positions()
+        self.cand = cand
+        self.offsets, self.partners = kc.build_pairs(xy, cand, self._cutoff, self.net.width_m)
+        self.ref = xy[cand].copy()
+        self.power = np.zeros(len(cand))
+        self.cenergy = np.zeros(len(cand))
+        self.cvirial = np.zeros((len(cand), 3))
+        self.acc[ki.ACC_SINCE_BUILD] = 0
+        self.acc[ki.ACC_BROKE_SINCE_BUILD] = 0
+
+    def _contact_into(self, f: np.ndarray, virial: bool = False) -> None:
+        if len(self.cand):
+            n, c = self.net, self.cfg.contact
+            kc.contact_forces(
+                n.reference_m,
+                self.u,
+                self.v,
+                self.cand,
+                self.offsets,
+                self.partners,
+                n.neighbour,
+                self.intact,
+                n.contact_kn,
+                c.friction,
+                self._c_cap,
+                n.spacing_m,
+                n.width_m,
+                f,
+                self.power,
+                self.cenergy,
+                self.cvirial,
+                virial,
+            )
+
+    # ------------------------------------------------------------------ stepping
+    def advance(self, nsteps: int) -> None:
+        """Advance exactly ``nsteps`` steps (one chunk), rebuilding pairs as needed."""
+        n, c, ld = self.net, self.cfg.contact, self.load
+        self._pairs_for(self.intact)
+        done = 0
+        while done < nsteps:
+            k, reason = ki.run_steps(
+                nsteps - done,
+                self.dt_s,
+                n.mass_kg,
+                n.reference_m,
+                self.u,
+                self.v,
+                self.f,
+                n.neighbour,
+                n.tri_mask,
+                self.intact,
+                n.threshold_j,
+                n.uniform_threshold,
+                n.blocks,
+                n.knks,
+                n.directions,
+                ld.driven,
+                ld.v_drive,
+                ld.dashpot,
+                ld.dashpot_c,
+                self.cand,
+                self.offsets,
+                self.partners,
+                self.ref,
+                self._half_skin2,
+                c.rebuild_after_steps,
+                n.contact_kn,
+                c.friction,
+                self._c_cap,
+                n.spacing_m,
+                n.width_m,
+                self.power,
+                self.cenergy,
+                self.cvirial,
+                self._n_broke,
+                self.acc,
+            )
+            done += k
+            self.step += k
+            if reason == ki.STOP_REBUILD:
+                self._pairs_for(self.intact)
+
+    @property
+    def time_s(self) -> float:
+        return self.step * self.dt_s
+
+    # ------------------------------------------------------------------ observables
+    def positions(self) -> np.ndarray:
+        return self.net.reference_m + self.u
+
+    def kinetic_energy(self) -> float:
+        v = self.v[self.not_driven]
+        return 0.5 * self.net.mass_kg * float(np.sum(v * v))
+
+    def bond_forces_now(self) -> np.ndarray:
+        """Bond forces at the current state, without the fracture check (no mutation)."""
+        n = self.net
+        f = np.zeros_like(self.u)
+        scratch = self.intact.copy()
+        thr = np.full((1, 1), np.inf)
+        kb.bond_forces(
+            self.u,
+            n.neighbour,
+            n.tri_mask,
+            scratch,
+            thr,
+            True,
+            n.blocks,
+            n.knks,
+            n.directions,
+            f,
+            np.zeros(n.n, np.uint8),
+        )
+        return f
+
+    def slot_forces(self) -> np.ndarray:
+        """Force on each particle from each of its 6 slots, (n, 6, 2) N (0 where none)."""
+        n = self.net
+        out = np.zeros((n.n, 6, 2))
+        for k in range(6):
+            on = ((self.intact >> k) & 1).astype(bool)
+            j = n.neighbour[on, k]
+            d = self.u[j] - self.u[on]
+            out[on, k] = np.einsum("pab,pb->pa", n.blocks[k, n.tri_mask[on, k]], d)
+        return out
+
+    def elastic_energy(self) -> float:
+        """½ uᵀ K u = −½ Σ u·f_bond (exact while K is symmetric, MODEL.md §3a) plus the
+        contact energy ½ kn (l − r)²."""
+        e = -0.5 * float(np.sum(self.u * self.bond_forces_now()))
+        return e + float(self.cenergy.sum())
+
+    def broken_counts(self) -> tuple[int, int]:
+        """(broken bonds, broken grain-boundary bonds), each bond counted once."""
+        broken_slots = self.net.intact0 & ~self.intact
+        if not broken_slots.any():
+            return 0, 0
+        bits = (broken_slots[:, None] >> np.arange(6, dtype=np.uint8)) & 1
+        lower = self.net.neighbour > np.arange(self.net.n)[:, None]
+        ids = self.net.bond_id[(bits == 1) & lower]
+        gb = int(np.count_nonzero(self.sample.bond_class[ids])) if len(ids) else 0
+        return len(ids), gb
+
+    def damage(self) -> np.ndarray:
+        """Broken bonds / bonds at the start, per particle (0 where it had none)."""
+        pop = _popcount8
+        start = pop[self.net.intact0].astype(np.float64)
+        now = pop[self.intact]
+        return np.where(start > 0, 1.0 - now / np.maximum(start, 1), 0.0)
+
+    def stress(self) -> np.ndarray:
+        """Virial stress (xx, yy, xy) per particle, tension positive (Pa), MODEL.md §8:
+        σ_i = (1 / (2 A t)) Σ_j r_ij ⊗ f_ij over bonds and contacts."""
+        n = self.net
+        w = np.zeros((n.n, 3))
+        kb.bond_virial(
+            self.u, n.neighbour, n.tri_mask, self.intact, n.blocks, n.directions, n.spacing_m, w
+        )
+        if len(self.cand):
+            self._contact_into(np.zeros_like(self.u), virial=True)
+            w[self.cand] += self.cvirial
+        return w / (2 * n.area_m2 * n.thickness_m)
+
+    def momentum_x(self) -> float:
+        return self.net.mass_kg * float(np.sum(self.v[self.not_driven, 0]))
+
+    def impactor_force_x(self) -> float:
+        """x force the sample exerts on the piston or flyer (N)."""
+        if self.sample.region[self.load.impactor[:1]].tolist() == [REGION_PISTON]:
+            return float(self.acc[ki.ACC_DRIVE_FX])
+        return float(np.sum(self.f[self.load.impactor, 0]))
+
+    def diagnostics(self) -> dict:
+        """One row of series.csv (SI units in the names)."""
+        ke, el = self.kinetic_energy(), self.elastic_energy()
+        work = float(self.acc[ki.ACC_WORK])
+        diss = float(self.acc[ki.ACC_DASHPOT] + self.acc[ki.ACC_FRICTION])
+        broken, broken_gb = self.broken_counts()
+        rear = self.load.rear
+        return {
+            "time_s": self.time_s,
+            "step": self.step,
+            "kinetic_energy_j": ke,
+            "elastic_energy_j": el,
+            "work_done_j": work,
+            "initial_kinetic_energy_j": self.kinetic0_j,
+            "dissipated_energy_j": diss,
+            "unaccounted_energy_j": work + self.kinetic0_j - ke - el - diss,
+            "broken_bonds": broken,
+            "broken_gb_bonds": broken_gb,
+            "momentum_x_kg_m_s": self.momentum_x(),
+            "piston_force_n": self.impactor_force_x(),
+            "rear_velocity_m_s": float(self.v[rear, 0].mean()) if len(rear) else math.nan,
+            "contact_candidates": len(self.cand),
+        }
+
+    def healthy(self) -> tuple[bool, str]:
+        """False with a reason on a non-finite state or an energy runaway."""
+        if not (np.isfinite(self.u).all() and np.isfinite(self.v).all()):
+            return False, "non-finite positions or velocities"
+        ke = self.kinetic_energy()
+        if not math.isfinite(ke):
+            return False, "non-finite kinetic energy"
+        put_in = float(self.acc[ki.ACC_WORK]) + self.kinetic0_j
+        limit = self.cfg.run.runaway_factor * max(put_in, 0.0)
+        if ke > limit and ke > 0:
+            return False, (
+                f"kinetic energy {ke:.3g} J exceeds {self.cfg.run.runaway_factor:g}"
+                f" x the energy put in ({put_in:.3g} J)"
+            )
+        return True, ""
+
+    # ------------------------------------------------------------------ state
+    def state(self) -> dict[str, np.ndarray]:
+        return {
+            "u": self.u,
+            "v": self.v,
+            "f": self.f,
+            "intact": self.intact,
+            "acc": self.acc,
+            "step": np.array(self.step),
+        }
+
+    def load_state(self, st: dict) -> None:
+        for name in STATE_ARRAYS:
+            getattr(self, name)[...] = st[name]
+        self.step = int(st["step"])
+
+    def state_sha256(self) -> str:
+        """Hash of the final positions and velocities (compare two runs)."""
+        h = hashlib.sha256()
+        for a in (self.positions(), self.v):
+            h.update(np.ascontiguousarray(a).tobytes())
+        return h.hexdigest()
+
+
+_popcount8 = np.array([bin(i).count("1") for i in range(256)], dtype=np.int64)

@@ -1,0 +1,84 @@
+"""Slow, obvious NumPy twins of the kernels (the tests hold the fast ones to these)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from lsmshock.springs import cst_stiffness, lame
+
+
+def fe_global_stiffness(sample, cfg) -> np.ndarray:
+    """Dense global CST stiffness (2n, 2n) over every triangle whose three bonds exist."""
+    n = sample.n_particles
+    bonded = {(int(a), int(b)) for a, b in sample.bonds}
+    nb: dict[int, set[int]] = {i: set() for i in range(n)}
+    for a, b in bonded:
+        nb[a].add(b)
+        nb[b].add(a)
+    lam, mu = lame(cfg.material.youngs_modulus_pa, cfg.material.shear_modulus_pa, cfg.model.plane)
+    K = np.zeros((2 * n, 2 * n))
+    x0, H = sample.position_m, sample.width_m
+    seen = set()
+    for a in range(n):
+        for b in nb[a]:
+            for c in nb[a] & nb[b]:
+                tri = tuple(sorted((a, b, c)))
+                if tri in seen:
+                    continue
+                seen.add(tri)
+                xy = x0[list(tri)].copy()
+                xy[:, 1] -= H * np.round((xy[:, 1] - xy[0, 1]) / H)  # unwrap across y
+                ke = cst_stiffness(xy, lam, mu, sample.thickness_m)
+                dofs = np.ravel([[2 * p, 2 * p + 1] for p in tri])
+                K[np.ix_(dofs, dofs)] += ke
+    return K
+
+
+def bond_forces_ref(u, nbr, tri, intact, thr, blocks, knks, dirs):
+    """Per-slot loop: forces, and the intact bits after the fracture check."""
+    n = len(u)
+    f = np.zeros((n, 2))
+    out = intact.copy()
+    for i in range(n):
+        for k in range(6):
+            if not (intact[i] >> k) & 1:
+                continue
+            j = nbr[i, k]
+            d = u[j] - u[i]
+            nn = dirs[k]
+            ss = np.array([-nn[1], nn[0]])
+            dn, ds = d @ nn, d @ ss
+            kn, ks = knks[k, tri[i, k]]
+            energy = 0.5 * kn * max(dn, 0.0) ** 2 + 0.5 * ks * ds**2
+            t = thr[0, 0] if thr.shape == (1, 1) else thr[i, k]
+            if energy >= t:
+                out[i] &= ~np.uint8(1 << k)
+            else:
+                f[i] += blocks[k, tri[i, k]] @ d
+    return f, out
+
+
+def contact_ref(xy, v, pairs_of, nbr, intact, kn, mu, c_cap, spacing, width):
+    """Contact force on each listed particle from every unbonded partner closer than l."""
+    f = {}
+    for i, partners in pairs_of.items():
+        fi = np.zeros(2)
+        for j in partners:
+            r = xy[j] - xy[i]
+            r[1] -= width * math.floor(r[1] / width + 0.5)
+            dist = np.hypot(*r)
+            bonded = any(nbr[i, k] == j and (intact[i] >> k) & 1 for k in range(6))
+            if dist >= spacing or bonded:
+                continue
+            nhat = r / dist
+            fn = kn * (spacing - dist)
+            fi -= fn * nhat
+            w = v[j] - v[i]
+            t = w - (w @ nhat) * nhat
+            vt = np.hypot(*t)
+            if vt > 0:
+                fi += min(mu * fn, c_cap * vt) * t / vt
+        f[i] = fi
+    return f
