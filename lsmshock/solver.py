@@ -77,6 +77,8 @@ class Simulation:
         """Candidates (missing a bond towards a site of the scene) and their pair list."""
         cand = np.flatnonzero(intact != self.net.lattice_bits).astype(np.int64)
         xy = self.positions()
+        if not np.isfinite(xy[cand]).all():  # blown up: healthy() reports it after the chunk
+            cand = cand[:0]
         self.cand = cand
         self.offsets, self.partners = kc.build_pairs(xy, cand, self._cutoff, self.net.width_m)
         self.ref = xy[cand].copy()

@@ -41,8 +41,9 @@ def build_pairs(xy, cand, cutoff, width):
         x = xy[cand[a], 0]
         xmin = min(xmin, x)
         xmax = max(xmax, x)
-    nx = max(1, int((xmax - xmin) / cutoff))
-    ny = max(1, int(width / cutoff))
+    # at most ~one cell per candidate: a spread-out (or blown-up) set stays cheap
+    nx = max(1, min(int(min((xmax - xmin) / cutoff, 4.0 * c + 16.0)), 4 * c + 16))
+    ny = max(1, min(int(width / cutoff), 4 * c + 16))
     cell_w = max((xmax - xmin) / nx, 1e-300)
     cell = np.empty(c, np.int64)
     for a in range(c):

@@ -6,8 +6,8 @@ Order of one step (MODEL.md §7):
 2. u ← u + Δt v
 3. f ← bond forces (fracture check inside) + contact forces + dashpot −c v
 4. v ← v + (Δt / 2m) f;  driven particles: v ← v_drive
-5. accumulate: work of the driven particles −½ (F_n + F_{n+1}) · v_drive Δt, dashpot and
-   friction dissipation, broken bonds.
+5. accumulate: work of the driven particles −½ (F_n + F_{n+1}) · v_drive Δt and their
+   impulse −½ (F_n + F_{n+1}) Δt, dashpot and friction dissipation, broken bonds.
 
 The loop stops early (returning the steps done) when the contact pair list must be
 rebuilt: a candidate moved more than half the skin, or bonds broke since the list was
@@ -30,7 +30,10 @@ ACC_BROKEN_SLOTS = 3  # broken slots since the start (2 per bond)
 ACC_DRIVE_FX = 4  # x force on the driven particles at the last step (N)
 ACC_SINCE_BUILD = 5  # steps since the contact pair list was built
 ACC_BROKE_SINCE_BUILD = 6  # slots broken since the pair list was built
-N_ACC = 7
+ACC_IMPULSE_X = 7  # impulse given by the driven particles to the rest (N s)
+ACC_IMPULSE_Y = 8
+ACC_DRIVE_FY = 9  # y force on the driven particles at the last step (N)
+N_ACC = 10
 STOP_DONE, STOP_REBUILD = 0, 1
 
 
@@ -52,13 +55,15 @@ def drift(u, v, dt):
 
 @njit()
 def _drive(v, f, driven, v_drive):
-    """Impose the driven velocity; return the x force the rest exerts on the driven set."""
+    """Impose the driven velocity; return the force the rest exerts on the driven set."""
     fx = 0.0
+    fy = 0.0
     for a in range(driven.shape[0]):
         v[driven[a], 0] = v_drive[0]
         v[driven[a], 1] = v_drive[1]
         fx += f[driven[a], 0]
-    return fx
+        fy += f[driven[a], 1]
+    return fx, fy
 
 
 @njit()
@@ -143,9 +148,14 @@ def run_steps(
             )
         absorbed = _dashpot(v, f, dash_idx, dash_c)
         kick(v, f, h)
-        fx = _drive(v, f, driven, v_drive)
-        acc[ACC_WORK] -= 0.5 * (acc[ACC_DRIVE_FX] + fx) * v_drive[0] * dt
+        fx, fy = _drive(v, f, driven, v_drive)
+        mean_fx = 0.5 * (acc[ACC_DRIVE_FX] + fx)  # trapezoid over the step
+        mean_fy = 0.5 * (acc[ACC_DRIVE_FY] + fy)
+        acc[ACC_WORK] -= (mean_fx * v_drive[0] + mean_fy * v_drive[1]) * dt
+        acc[ACC_IMPULSE_X] -= mean_fx * dt
+        acc[ACC_IMPULSE_Y] -= mean_fy * dt
         acc[ACC_DRIVE_FX] = fx
+        acc[ACC_DRIVE_FY] = fy
         acc[ACC_DASHPOT] += absorbed * dt
         if has_contact:
             acc[ACC_FRICTION] += power.sum() * dt

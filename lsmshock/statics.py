@@ -1,0 +1,100 @@
+"""Quasi-static tests of a network: the sparse stiffness matrix and a uniaxial tension test.
+
+The seed network is linear, so its static response is one sparse solve of
+``K u = 0`` with the loaded degrees of freedom prescribed (no damping, no dynamic
+relaxation to converge). ``K`` is assembled from the slot blocks: ``K_ij = −S_ij``,
+``K_ii = Σ_j S_ij`` (``f = −K u``, see springs.py).
+
+Young's modulus is measured as in the source's validation (§2.3): a block with free top
+and bottom faces (the periodic wrap bonds cut), its left column held at u_x = 0 and its
+right column moved to u_x = ε L, both free to slide in y; E = (F / (W t)) / ε_gauge
+from the reaction F on the right column and the strain of the middle half, W the height
+of the mesh (first to last row). Note that the per-particle virial stress of the seed
+network is not the FE stress: under uniaxial strain its σ_yy is (λ + μ)/2 ε instead of
+λ ε, because the FE nodal forces split into bond forces non-uniquely (the surface blocks
+carry part of the bulk response through their antisymmetric parts).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from lsmshock.config import Config
+from lsmshock.network import Network, build_network
+from lsmshock.sample import Sample
+
+
+def stiffness_matrix(net: Network, intact: np.ndarray | None = None) -> sp.csr_matrix:
+    """K (2n x 2n, N/m) of the intact slots, with f = −K u."""
+    bits = net.intact0 if intact is None else intact
+    i, k = np.nonzero(((bits[:, None] >> np.arange(6, dtype=np.uint8)) & 1).astype(bool))
+    j = net.neighbour[i, k].astype(np.int64)
+    s = net.blocks[k, net.tri_mask[i, k]]  # (m, 2, 2)
+    rows, cols, vals = [], [], []
+    for a in range(2):
+        for b in range(2):
+            rows += [2 * i + a, 2 * i + a]
+            cols += [2 * j + b, 2 * i + b]
+            vals += [-s[:, a, b], s[:, a, b]]
+    n2 = 2 * net.n
+    return sp.csr_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n2, n2)
+    )
+
+
+def without_wrap_bonds(sample: Sample) -> Sample:
+    """The same sample with the bonds across the periodic y boundary removed."""
+    dy = sample.position_m[sample.bonds[:, 1], 1] - sample.position_m[sample.bonds[:, 0], 1]
+    keep = np.abs(dy) < sample.width_m / 2
+    return dataclasses.replace(
+        sample,
+        bonds=sample.bonds[keep],
+        bond_class=sample.bond_class[keep],
+        bond_threshold_j=sample.bond_threshold_j[keep],
+    )
+
+
+def uniaxial_tension(sample: Sample, cfg: Config, strain: float) -> dict:
+    """Static uniaxial-stress test at ``strain`` (ε_xx, tension > 0) of the sample region.
+
+    Returns ``youngs_modulus_pa`` (σ over the gauge strain of the middle half),
+    ``poisson_ratio``, ``gauge_strain``, ``stress_pa``, ``reaction_n`` and ``u`` (n, 2).
+    In plane strain these are the in-plane E / (1 − ν²) and ν / (1 − ν).
+    """
+    s = without_wrap_bonds(sample)
+    net = build_network(s, cfg)
+    K = stiffness_matrix(net)
+    x, y = s.position_m[:, 0], s.position_m[:, 1]
+    left, right = s.lattice_col == s.lattice_col.min(), s.lattice_col == s.lattice_col.max()
+    length = x[right].mean() - x[left].mean()
+    fixed = np.concatenate([2 * np.flatnonzero(left), 2 * np.flatnonzero(right)])
+    u_fixed = np.concatenate([np.zeros(left.sum()), np.full(right.sum(), strain * length)])
+    # pin one y dof against rigid sliding (the left column's first particle)
+    fixed = np.append(fixed, 2 * np.flatnonzero(left)[0] + 1)
+    u_fixed = np.append(u_fixed, 0.0)
+    free = np.setdiff1d(np.arange(2 * net.n), fixed)
+    u = np.zeros(2 * net.n)
+    u[fixed] = u_fixed
+    rhs = -K[free][:, fixed] @ u_fixed
+    u[free] = spla.spsolve(K[free][:, free].tocsc(), rhs)
+    f = -(K @ u)  # external force needed at each dof
+    reaction = -float(f[2 * np.flatnonzero(right)].sum())
+    height = y.max() - y.min()  # the FE mesh spans the first to the last row
+    uu = u.reshape(-1, 2)
+    # gauge section: the middle half, away from the grips (as an extensometer would)
+    mid = (x > x.min() + 0.25 * length) & (x < x.max() - 0.25 * length)
+    gauge = np.polyfit(x[mid], uu[mid, 0], 1)[0]
+    lateral = np.polyfit(y[mid], uu[mid, 1], 1)[0]
+    sigma = reaction / (height * s.thickness_m)
+    return {
+        "youngs_modulus_pa": sigma / gauge,
+        "poisson_ratio": -lateral / gauge,
+        "gauge_strain": gauge,
+        "stress_pa": sigma,
+        "reaction_n": reaction,
+        "u": uu,
+    }

@@ -1,0 +1,203 @@
+"""Every kernel against its slow NumPy twin (tests/reference.py) on random input."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from reference import bond_forces_ref, contact_ref
+
+from lsmshock.config import load_config
+from lsmshock.kernels.bonds import bond_forces, bond_virial, count_broken
+from lsmshock.kernels.contact import build_pairs, contact_forces, max_drift2
+from lsmshock.network import build_network
+from lsmshock.sample import build_sample
+
+
+@pytest.fixture(scope="module")
+def net_and_sample():
+    cfg = load_config(
+        None,
+        [
+            "lattice.length_m=30e-6",
+            "lattice.width_m=20e-6",
+            "grains.size_m=5e-6",
+            "voids.explicit=[{x_m=15e-6, y_m=10e-6, diameter_m=6e-6}]",
+        ],
+    )
+    sample = build_sample(cfg)[0]
+    return build_network(sample, cfg), sample
+
+
+def test_bond_forces_match_reference_and_break_the_same_bonds(net_and_sample):
+    net, _ = net_and_sample
+    rng = np.random.default_rng(0)
+    u = rng.normal(scale=6e-9, size=(net.n, 2))  # large enough that some bonds break
+    thr = net.threshold_j
+    f, intact, nb = np.zeros((net.n, 2)), net.intact0.copy(), np.zeros(net.n, np.uint8)
+    bond_forces(
+        u,
+        net.neighbour,
+        net.tri_mask,
+        intact,
+        thr,
+        net.uniform_threshold,
+        net.blocks,
+        net.knks,
+        net.directions,
+        f,
+        nb,
+    )
+    f_ref, intact_ref = bond_forces_ref(
+        u, net.neighbour, net.tri_mask, net.intact0, thr, net.blocks, net.knks, net.directions
+    )
+    assert np.array_equal(intact, intact_ref)
+    assert np.allclose(f, f_ref, rtol=1e-12, atol=1e-20)
+    broken = net.intact0 & ~intact
+    assert 0 < count_broken(nb) < np.count_nonzero(net.neighbour >= 0)
+    assert count_broken(nb) == sum(bin(b).count("1") for b in broken)
+
+
+def test_both_ends_of_a_bond_agree(net_and_sample):
+    net, _ = net_and_sample
+    u = np.random.default_rng(1).normal(scale=6e-9, size=(net.n, 2))
+    intact = net.intact0.copy()
+    bond_forces(
+        u,
+        net.neighbour,
+        net.tri_mask,
+        intact,
+        net.threshold_j,
+        net.uniform_threshold,
+        net.blocks,
+        net.knks,
+        net.directions,
+        np.zeros((net.n, 2)),
+        np.zeros(net.n, np.uint8),
+    )
+    i, k = np.nonzero(net.neighbour >= 0)
+    j = net.neighbour[i, k]
+    here = (intact[i] >> k) & 1
+    there = (intact[j] >> ((k + 3) % 6)) & 1
+    assert np.array_equal(here, there)
+
+
+def test_bond_virial_matches_reference(net_and_sample):
+    net, _ = net_and_sample
+    u = np.random.default_rng(2).normal(scale=1e-9, size=(net.n, 2))
+    out = np.zeros((net.n, 3))
+    bond_virial(
+        u, net.neighbour, net.tri_mask, net.intact0, net.blocks, net.directions, net.spacing_m, out
+    )
+    ref = np.zeros((net.n, 3))
+    for i in range(net.n):
+        for k in range(6):
+            if (net.intact0[i] >> k) & 1:
+                d = u[net.neighbour[i, k]] - u[i]
+                fo = net.blocks[k, net.tri_mask[i, k]] @ d
+                r = net.spacing_m * net.directions[k] + d
+                ref[i] += [r[0] * fo[0], r[1] * fo[1], 0.5 * (r[0] * fo[1] + r[1] * fo[0])]
+    assert np.allclose(out, ref, rtol=1e-12, atol=1e-30)
+
+
+def random_cloud(n=300, seed=3, width=20.0):
+    rng = np.random.default_rng(seed)
+    xy = np.column_stack([rng.uniform(0, 15, n), rng.uniform(0, width, n)])
+    return xy, width
+
+
+@pytest.mark.parametrize("width", [20.0, 2.5])  # 2.5: fewer than three cells across y
+def test_build_pairs_matches_brute_force(width):
+    xy, _ = random_cloud(width=width)
+    cand = np.arange(0, len(xy), 2, dtype=np.int64)
+    offsets, partners = build_pairs(xy, cand, 1.3, width)
+    for a, i in enumerate(cand):
+        d = xy[cand] - xy[i]
+        d[:, 1] -= width * np.floor(d[:, 1] / width + 0.5)
+        near = set(cand[(np.hypot(d[:, 0], d[:, 1]) < 1.3) & (cand != i)].tolist())
+        assert set(partners[offsets[a] : offsets[a + 1]].tolist()) == near
+
+
+def test_contact_forces_match_reference():
+    xy, width = random_cloud(n=200, seed=4)
+    n = len(xy)
+    rng = np.random.default_rng(5)
+    v = rng.normal(size=(n, 2))
+    cand = np.arange(n, dtype=np.int64)
+    offsets, partners = build_pairs(xy, cand, 1.3, width)
+    nbr = np.full((n, 6), -1, np.int32)
+    intact = np.zeros(n, np.uint8)
+    # one bonded pair that is close: contact must skip it
+    i0 = 0
+    j0 = int(partners[offsets[0]]) if offsets[1] > offsets[0] else 1
+    nbr[i0, 0], intact[i0] = j0, 1
+    nbr[j0, 3], intact[j0] = i0, 8
+    f = np.zeros((n, 2))
+    power, energy, vir = np.zeros(n), np.zeros(n), np.zeros((n, 3))
+    kn, mu, cap = 2.0, 0.3, 0.5
+    contact_forces(
+        xy,
+        np.zeros((n, 2)),
+        v,
+        cand,
+        offsets,
+        partners,
+        nbr,
+        intact,
+        kn,
+        mu,
+        cap,
+        1.0,
+        width,
+        f,
+        power,
+        energy,
+        vir,
+        True,
+    )
+    pairs_of = {int(i): partners[offsets[a] : offsets[a + 1]].tolist() for a, i in enumerate(cand)}
+    ref = contact_ref(xy, v, pairs_of, nbr, intact, kn, mu, cap, 1.0, width)
+    for i in range(n):
+        assert np.allclose(f[i], ref[i], rtol=1e-12, atol=1e-14), i
+    assert np.abs(f.sum(axis=0)).max() < 1e-12  # pairwise equal and opposite
+    assert np.all(power >= 0) and np.all(energy >= 0)
+
+
+def test_friction_never_exceeds_coulomb_and_never_reverses_slip():
+    xy = np.array([[0.0, 0.0], [0.9, 0.0]])
+    v = np.array([[0.0, 0.0], [0.0, 50.0]])
+    cand = np.arange(2, dtype=np.int64)
+    offsets, partners = build_pairs(xy, cand, 1.3, 100.0)
+    nbr, intact = np.full((2, 6), -1, np.int32), np.zeros(2, np.uint8)
+    for cap, expected in ((1e9, 0.3 * 2.0 * 0.1), (1e-3, 1e-3 * 50.0)):
+        f = np.zeros((2, 2))
+        contact_forces(
+            xy,
+            np.zeros((2, 2)),
+            v,
+            cand,
+            offsets,
+            partners,
+            nbr,
+            intact,
+            2.0,
+            0.3,
+            cap,
+            1.0,
+            100.0,
+            f,
+            np.zeros(2),
+            np.zeros(2),
+            np.zeros((2, 3)),
+            False,
+        )
+        assert f[0, 0] == pytest.approx(-2.0 * 0.1)  # repulsion kn (l - r)
+        assert f[0, 1] == pytest.approx(expected)  # drags particle 0 along +y
+
+
+def test_max_drift():
+    x0 = np.zeros((4, 2))
+    u = np.array([[0.0, 0.0], [3.0, 4.0], [1.0, 0.0], [0.0, 0.0]])
+    assert max_drift2(x0, u, np.array([0, 1, 2]), np.zeros((3, 2))) == 25.0
+    assert math.isclose(max_drift2(x0, u, np.array([2]), np.zeros((1, 2))), 1.0)
