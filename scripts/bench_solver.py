@@ -1,0 +1,262 @@
+"""Benchmark lsmshock's stepping in bond-updates/s, side by side with LAMMPS bpm/spring.
+
+What is measured, and how
+-------------------------
+* rate = ``sim.net.n_bonds`` (bonds at the start) x steps / wall time of ``sim.advance(steps)``
+  alone, after an untimed warm-up ``advance`` (compilation, first touch); best of
+  ``--repeat``; 1 and 2 Numba threads (``numba.set_num_threads``), a fresh Simulation each.
+  Three scenes per size, ~n particles at 1 um spacing (1.155 per um^2, width 0.4 mm x
+  sqrt(n / 1e6)): ``dense`` (one crystal, no voids, piston at 10 m/s, elastic), ``porous``
+  (configs/pzt_9p3.toml: 9.3 % random voids, 10 um grains, flyer of 1/9 of the length, at
+  10 m/s so it stays nearly elastic: the bond kernel's cost) and ``porous_damaged`` (the same
+  hit at the source's 300 m/s, warmed up ``--damage-warmup`` steps so bonds broke: the contact
+  cost). Each figure carries len(sim.cand), the broken bonds and the pair-list rebuilds.
+  Voids are 50 um from 5e5 particles up, else 10 um (5 um below 3e4: the tolerance check).
+* LAMMPS bpm/spring (scripts/bench_lammps.py) at 1 and 2 MPI ranks on the dense lattice's
+  n_cols x n_rows, same steps; ratio = lsmshock(t threads) / LAMMPS(t ranks).
+* Peak RSS of this process (getrusage ru_maxrss, a high-water mark) after each size.
+* On the largest size, one step split by kernel: each kernel timed alone (mean of
+  ``KERNEL_CALLS`` calls) on copies of the simulation's arrays, as ``ki.run_steps`` calls it;
+  kick runs twice a step; build_pairs runs only at pair-list rebuilds.
+* The memory-bandwidth bound of bond_forces: bytes of one pass (read u, neighbour, tri_mask,
+  intact, threshold when per slot; write f, intact, n_broke) per bond, against the streaming
+  bandwidth of a triad a = b + s c on 80 MB arrays (best of 5): numpy (single thread, two
+  passes: 5 arrays moved) and a Numba prange loop (3 arrays) at 1 and 2 threads.
+
+    python scripts/bench_solver.py [--sizes 1e5 1e6] [--steps 200] [--no-lammps] [--csv F]
+    python scripts/bench_solver.py --quick      # 1e4 particles, 50 steps, no LAMMPS
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import resource
+import sys
+import time
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from lsmshock.config import load_config
+from lsmshock.kernels import bonds as kb
+from lsmshock.kernels import contact as kc
+from lsmshock.kernels import integrate as ki
+from lsmshock.sample.build import build_sample
+from lsmshock.solver import Simulation
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from bench_lammps import lammps_rate  # noqa: E402
+
+PZT = HERE.parent / "configs" / "pzt_9p3.toml"
+PER_UM2 = 1.155  # particles per um^2 at 1 um spacing (2 / sqrt 3)
+THREADS = (1, 2)
+KERNEL_CALLS = 20
+RECORDS: list[dict] = []
+
+
+def log(msg: str) -> None:
+    print(f"[bench_solver] {msg}", file=sys.stderr, flush=True)
+
+
+def emit(rec: dict) -> None:
+    RECORDS.append(rec)
+    print(json.dumps(rec), flush=True)
+
+
+def scene_config(scene: str, n: float):
+    """Config of ``scene`` with about ``n`` particles, impactor included."""
+    width_um = 400 * (n / 1e6) ** 0.5
+    total_um = n / (PER_UM2 * width_um)
+    sets = [f"lattice.width_m={width_um * 1e-6:.6e}"]
+    if scene == "dense":
+        sets += [f"lattice.length_m={(total_um - 2) * 1e-6:.6e}", "grains.enabled=false"]
+        sets += ["voids.porosity=0.0", "loading.kind=piston", "loading.piston_columns=2"]
+        return load_config(None, [*sets, "loading.velocity_m_s=10"])
+    d_um = 50 if n >= 5e5 else 10 if n >= 3e4 else 5
+    sets += [f"lattice.length_m={total_um * 8 / 9 * 1e-6:.6e}", f"voids.diameter_m={d_um}e-6"]
+    sets += [f"loading.flyer_thickness_m={total_um / 9 * 1e-6:.6e}"]
+    v = 300 if scene == "porous_damaged" else 10
+    return load_config(PZT, [*sets, f"loading.velocity_m_s={v}"])
+
+
+def measure(sample, cfg, threads: int, steps: int, warmup: int, repeat: int):
+    """Fresh Simulation, warm-up advance, best-of-``repeat`` timed advance."""
+    numba.set_num_threads(threads)
+    sim = Simulation(sample, cfg)
+    rebuilds = [0]
+    pairs_for = sim._pairs_for  # count pair-list rebuilds (advance calls it)
+
+    def counted(intact):
+        rebuilds[0] += 1
+        pairs_for(intact)
+
+    sim._pairs_for = counted
+    sim.advance(warmup)
+    best, rebuilds[0] = float("inf"), 0
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        sim.advance(steps)
+        best = min(best, time.perf_counter() - t0)
+    return sim, best, rebuilds[0] / repeat
+
+
+def time_call(fn, *args) -> float:
+    fn(*args)  # compile / first touch
+    t0 = time.perf_counter()
+    for _ in range(KERNEL_CALLS):
+        fn(*args)
+    return (time.perf_counter() - t0) / KERNEL_CALLS
+
+
+def kernel_split(sim, scene: str, threads: int, step_s: float) -> dict:
+    """Seconds per call of each kernel of one step, on copies of ``sim``'s arrays."""
+    numba.set_num_threads(threads)
+    n, c = sim.net, sim.cfg.contact
+    u, v, f, intact = sim.u.copy(), sim.v.copy(), sim.f.copy(), sim.intact.copy()
+    n_broke = np.zeros(n.n, np.uint8)
+    ba = (u, n.neighbour, n.tri_mask, intact, n.threshold_j, n.uniform_threshold, n.blocks)
+    ba += (n.knks, n.directions, f, n_broke)
+    t = {"bond_forces": time_call(kb.bond_forces, *ba)}
+    t["count_broken"] = time_call(kb.count_broken, n_broke)
+    m = len(sim.cand)
+    if m:
+        cutoff, xy = n.spacing_m * (1 + c.skin), n.reference_m + u
+        t["build_pairs"] = time_call(kc.build_pairs, xy, sim.cand, cutoff, n.width_m)
+        off, par = kc.build_pairs(xy, sim.cand, cutoff, n.width_m)
+        ca = (n.reference_m, u, v, sim.cand, off, par, n.neighbour, intact, n.contact_kn)
+        ca += (c.friction, n.mass_kg / (12 * sim.dt_s), n.spacing_m, n.width_m, f)
+        ca += (np.zeros(m), np.zeros(m), np.zeros((m, 3)), False)
+        t["contact_forces"] = time_call(kc.contact_forces, *ca)
+        t["max_drift2"] = time_call(kc.max_drift2, n.reference_m, u, sim.cand, sim.ref)
+    t["kick"] = time_call(ki.kick, v, f, 0.5 * sim.dt_s / n.mass_kg)
+    t["drift"] = time_call(ki.drift, u, v, sim.dt_s)
+    per_step = sum(t.values()) + t["kick"] - t.get("build_pairs", 0.0)
+    rec = {"kind": "kernels", "scene": scene, "threads": threads, "step_s": step_s}
+    rec |= {f"{k}_s": s for k, s in t.items()} | {"sum_per_step_s": per_step}
+    rec |= {f"{k}_frac": s / step_s for k, s in t.items() if k != "build_pairs"}
+    rec["kick_frac"] *= 2  # twice a step
+    return rec
+
+
+@numba.njit(parallel=True)
+def _triad(a, b, c, s):
+    for i in numba.prange(a.shape[0]):
+        a[i] = b[i] + s * c[i]
+
+
+def bandwidth() -> dict:
+    """Streaming bandwidth (GB/s) of a = b + s c, 80 MB per array, best of 5."""
+    size = 10_000_000
+    a, b, c = np.zeros(size), np.full(size, 1.0), np.full(size, 2.0)
+
+    def best(fn) -> float:
+        fn()
+        times = []
+        for _ in range(5):
+            t0 = time.perf_counter()
+            fn()
+            times.append(time.perf_counter() - t0)
+        return min(times)
+
+    def np_triad():
+        np.multiply(c, 3.0, out=a)
+        np.add(a, b, out=a)
+
+    out = {"kind": "bandwidth", "numpy_gb_s": 5 * a.nbytes / best(np_triad) / 1e9}
+    for t in THREADS:
+        numba.set_num_threads(t)
+        out[f"numba_triad_{t}t_gb_s"] = 3 * a.nbytes / best(lambda: _triad(a, b, c, 3.0)) / 1e9
+    return out
+
+
+def bond_bound(sim, scene: str, bw: dict, splits: list[dict]) -> dict:
+    """Bytes per bond-update of bond_forces and the rate at the bandwidth bound."""
+    n = sim.net
+    read = sim.u.nbytes + n.neighbour.nbytes + n.tri_mask.nbytes + sim.intact.nbytes
+    read += 0 if n.uniform_threshold else n.threshold_j.nbytes
+    written = sim.f.nbytes + sim.intact.nbytes + n.n  # f, intact, n_broke (uint8)
+    per_bond = (read + written) / n.n_bonds
+    rec = {"kind": "bond_bound", "scene": scene, "bytes_per_bond_update": per_bond}
+    rec["bound_numpy_per_s"] = bw["numpy_gb_s"] * 1e9 / per_bond
+    for s in splits:
+        t = s["threads"]
+        bound = bw[f"numba_triad_{t}t_gb_s"] * 1e9 / per_bond
+        measured = n.n_bonds / s["bond_forces_s"]
+        rec |= {f"bound_triad_{t}t_per_s": bound, f"bond_forces_{t}t_per_s": measured}
+        rec[f"bond_forces_{t}t_of_bound"] = measured / bound
+    return rec
+
+
+def run_size(n: float, args, last: bool) -> None:
+    rates: dict[int, float] = {}
+    for scene in ("dense", "porous", "porous_damaged"):
+        cfg = scene_config(scene, n)
+        log(f"n ~ {n:.0e}, {scene}: building the sample ...")
+        sample, _ = build_sample(cfg)
+        warm = args.damage_warmup if scene == "porous_damaged" else args.warmup
+        splits = []
+        for t in THREADS:
+            sim, wall, rebuilds = measure(sample, cfg, t, args.steps, warm, args.repeat)
+            rate = sim.net.n_bonds * args.steps / wall
+            rec = {"kind": "lsmshock", "scene": scene, "n_target": n, "threads": t}
+            rec |= {"n_particles": sim.net.n, "n_bonds": sim.net.n_bonds, "steps": args.steps}
+            rec |= {"warmup": warm, "wall_s": wall, "bond_updates_per_s": rate}
+            rec |= {"contact_candidates": len(sim.cand), "broken_bonds": sim.broken_counts()[0]}
+            rec |= {"pair_rebuilds": rebuilds, "healthy": sim.healthy()[0], "dt_s": sim.dt_s}
+            log(f"  {t} thread(s): {rate:.3e} bond-updates/s, {len(sim.cand)} candidates")
+            emit(rec)
+            if scene == "dense":
+                rates[t] = rate
+            if last and scene != "porous":
+                splits.append(kernel_split(sim, scene, t, wall / args.steps))
+                emit(splits[-1])
+        if splits:
+            emit(bond_bound(sim, scene, args.bw, splits))
+        if scene == "dense" and not args.no_lammps:
+            for r in THREADS:
+                log(f"  LAMMPS bpm/spring, {r} rank(s), {sample.n_cols} x {sample.n_rows} ...")
+                lam = lammps_rate(sample.n_cols, sample.n_rows, args.steps, args.warmup, r)
+                emit({"kind": "lammps", "n_target": n, **lam})
+                ratio = rates[r] / lam["bond_updates_per_s"]
+                emit({"kind": "ratio", "n_target": n, "threads_or_ranks": r, "ratio": ratio})
+                log(f"    {lam['bond_updates_per_s']:.3e} /s; lsmshock / LAMMPS = {ratio:.2f}")
+        del sample
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024**2  # KiB -> GiB
+    emit({"kind": "memory", "n_target": n, "peak_rss_gib": peak})
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", type=float, nargs="+", default=[1e5, 1e6], help="particles")
+    ap.add_argument("--steps", type=int, default=200, help="timed steps per advance")
+    ap.add_argument("--warmup", type=int, default=50, help="untimed steps before (and LAMMPS)")
+    ap.add_argument("--damage-warmup", type=int, default=300, help="same, porous_damaged")
+    ap.add_argument("--repeat", type=int, default=1, help="timed advances, best taken")
+    ap.add_argument("--no-lammps", action="store_true", help="skip the LAMMPS comparison")
+    ap.add_argument("--quick", action="store_true", help="smoke test: 1e4, 50 steps, no LAMMPS")
+    ap.add_argument("--csv", type=Path, help="also write every record to this CSV file")
+    args = ap.parse_args(argv)
+    if args.quick:
+        args.sizes, args.steps, args.warmup, args.damage_warmup = [1e4], 50, 10, 100
+        args.no_lammps, args.repeat = True, 1
+    log(f"numba {numba.__version__}, up to {numba.config.NUMBA_NUM_THREADS} threads")
+    args.bw = bandwidth()
+    emit(args.bw)
+    sizes = sorted(args.sizes)
+    for n in sizes:
+        run_size(n, args, last=n == sizes[-1])
+    if args.csv:
+        names = list(dict.fromkeys(k for r in RECORDS for k in r))
+        with open(args.csv, "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=names)
+            w.writeheader()
+            w.writerows(RECORDS)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

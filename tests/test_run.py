@@ -1,0 +1,198 @@
+"""The run directory: its contract, interruption and resume, thread-count identity,
+blow-up reporting, and a CI regression run of configs/small.toml."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+from pathlib import Path
+
+import numba
+import pytest
+from typer.testing import CliRunner
+
+from lsmshock.cli import app
+from lsmshock.config import load_config
+from lsmshock.io.frames_h5 import frame_count, read_frame
+from lsmshock.io.outdir import prepare_dir
+from lsmshock.workflows.run import SERIES_COLUMNS, run_directory
+from lsmshock.workflows.sample_dir import write_sample_dir
+
+ROOT = Path(__file__).resolve().parents[1]
+SMALL = ROOT / "configs" / "small.toml"
+SHORT = [
+    "run.duration_s=3e-9",
+    "run.chunk_steps=25",
+    "output.frame_interval_s=1e-9",
+    "output.series_interval_s=0.5e-9",
+    "loading.velocity_m_s=300",
+]
+GOLDEN = Path(__file__).with_name("golden") / "small_regression.json"
+
+
+def run_in(tmp: Path, sets=SHORT, threads=None, interrupt_at=None, resume=False):
+    cfg = load_config(SMALL, list(sets))
+    if not resume:
+        prepare_dir(tmp, overwrite=False)
+        write_sample_dir(cfg, tmp, plot=False)
+
+    def progress(p):
+        if interrupt_at is not None and p["step"] >= interrupt_at:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    return run_directory(cfg, tmp, resume=resume, threads=threads, progress=progress)
+
+
+@pytest.fixture(scope="module")
+def reference_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ref") / "run"
+    return out, run_in(out, threads=2)
+
+
+def test_run_directory_contract(reference_run):
+    out, result = reference_run
+    assert result.status == "completed" and result.exit_code == 0
+    for name in (
+        "config.toml",
+        "sample.h5",
+        "sample.json",
+        "frames.h5",
+        "frames.xdmf",
+        "series.csv",
+        "run.json",
+        "log.txt",
+        "checkpoint.npz",
+    ):
+        assert (out / name).is_file(), name
+    info = json.loads((out / "run.json").read_text())
+    for key in (
+        "status",
+        "versions",
+        "threads",
+        "step",
+        "particles",
+        "bonds",
+        "wall_s",
+        "bond_updates_per_s",
+        "state_sha256",
+    ):
+        assert key in info, key
+    with (out / "series.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert list(rows[0]) == SERIES_COLUMNS
+    assert int(rows[-1]["step"]) == info["step"] and len(rows) >= 6
+    assert int(rows[-1]["broken_bonds"]) > 0  # 300 m/s breaks bonds
+    total, every = info["steps_total"], round(1e-9 / info["dt_s"])
+    expected_frames = 1 + total // every + (total % every > 0)  # t = 0, every ns, the end
+    assert frame_count(out / "frames.h5") == info["n_frames"] == expected_frames
+    step, time_s, arrays = read_frame(out / "frames.h5", -1)
+    assert step == info["step"] and arrays["stress_pa"].shape == (info["particles"], 3)
+    assert arrays["bond_state"].dtype.name == "uint8"
+
+
+def test_interrupt_then_resume_is_bitwise_identical(tmp_path, reference_run):
+    _, ref = reference_run
+    first = run_in(tmp_path / "run", threads=2, interrupt_at=60)
+    assert first.status == "interrupted" and first.exit_code == 130
+    assert first.summary["step"] < ref.summary["step"]
+    second = run_in(tmp_path / "run", threads=2, resume=True)
+    assert second.status == "completed"
+    assert second.summary["state_sha256"] == ref.summary["state_sha256"]
+    assert frame_count(tmp_path / "run" / "frames.h5") == ref.summary["n_frames"]
+    with (tmp_path / "run" / "series.csv").open() as fh:
+        steps = [int(r["step"]) for r in csv.DictReader(fh)]
+    assert steps == sorted(set(steps))  # no row written twice
+
+
+def test_one_and_two_threads_give_the_same_state(tmp_path, reference_run):
+    _, ref = reference_run
+    try:
+        one = run_in(tmp_path / "one", threads=1)
+    finally:
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    assert one.summary["threads"] == 1 and ref.summary["threads"] == 2
+    assert one.summary["state_sha256"] == ref.summary["state_sha256"]
+
+
+def test_resume_refuses_a_changed_config(tmp_path, reference_run):
+    out, _ = reference_run
+    runner = CliRunner()
+    r = runner.invoke(
+        app,
+        [
+            "run",
+            str(SMALL),
+            "--out",
+            str(out),
+            "--resume",
+            *[a for s in SHORT for a in ("--set", s)],
+            "--set",
+            "contact.friction=0.1",
+        ],
+    )
+    assert r.exit_code == 2 and "config differs" in r.output
+
+
+def test_cli_refuses_existing_directory_and_large_dt(tmp_path, reference_run):
+    out, _ = reference_run
+    runner = CliRunner()
+    r = runner.invoke(app, ["run", str(SMALL), "--out", str(out)])
+    assert r.exit_code == 2 and "--overwrite" in r.output
+    r = runner.invoke(
+        app, ["run", str(SMALL), "--out", str(tmp_path / "dt"), "--set", "run.dt_s=1e-9"]
+    )
+    assert r.exit_code == 2 and "stability bound" in r.output
+
+
+def test_blowup_ends_with_its_status_and_exit_code(tmp_path, monkeypatch):
+    from lsmshock.network import Network
+
+    bound = Network.stable_dt
+    monkeypatch.setattr(Network, "stable_dt", lambda self: 10 * bound(self))
+    result = run_in(tmp_path / "run", sets=[*SHORT, "run.dt_safety=0.25"])
+    assert result.status == "blowup" and result.exit_code == 3
+    assert "smaller time step" in result.message and "step" in result.message
+    info = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert info["status"] == "blowup"
+
+
+def regression_figures(tmp: Path) -> dict:
+    result = run_in(tmp, sets=["run.duration_s=30e-9", "loading.velocity_m_s=300"])
+    with (tmp / "series.csv").open() as fh:
+        last = list(csv.DictReader(fh))[-1]
+    keys = (
+        "broken_bonds",
+        "broken_gb_bonds",
+        "kinetic_energy_j",
+        "elastic_energy_j",
+        "dissipated_energy_j",
+        "momentum_x_kg_m_s",
+        "rear_velocity_m_s",
+    )
+    return {"step": result.summary["step"], **{k: float(last[k]) for k in keys}}
+
+
+#: Relative tolerances. Fracture is chaotic: the same machine and Numba give bitwise
+#: equal runs, but a CPU that fuses multiply-adds differently moves the figures a little.
+TOLERANCE = {
+    "broken_bonds": 0.02,
+    "broken_gb_bonds": 0.03,
+    "kinetic_energy_j": 0.02,
+    "elastic_energy_j": 0.03,
+    "dissipated_energy_j": 0.03,
+    "momentum_x_kg_m_s": 0.01,
+}
+REAR_VELOCITY_ABS = 5.0  # m/s, of a rear surface moving at ~100 m/s
+
+
+def test_small_regression_run(tmp_path):
+    got = regression_figures(tmp_path / "run")
+    if os.environ.get("LSMSHOCK_WRITE_GOLDEN"):
+        GOLDEN.write_text(json.dumps(got, indent=2) + "\n")
+    want = json.loads(GOLDEN.read_text())
+    assert got["step"] == want["step"]
+    for key, rel in TOLERANCE.items():
+        assert got[key] == pytest.approx(want[key], rel=rel), key
+    assert abs(got["rear_velocity_m_s"] - want["rear_velocity_m_s"]) < REAR_VELOCITY_ABS
