@@ -213,14 +213,10 @@ class Simulation:
 
     def broken_counts(self) -> tuple[int, int]:
         """(broken bonds, broken grain-boundary bonds), each bond counted once."""
-        broken_slots = self.net.intact0 & ~self.intact
-        if not broken_slots.any():
-            return 0, 0
-        bits = (broken_slots[:, None] >> np.arange(6, dtype=np.uint8)) & 1
-        lower = self.net.neighbour > np.arange(self.net.n)[:, None]
-        ids = self.net.bond_id[(bits == 1) & lower]
-        gb = int(np.count_nonzero(self.sample.bond_class[ids])) if len(ids) else 0
-        return len(ids), gb
+        n = self.net
+        total, gb = kb.count_broken_bonds(n.intact0, self.intact, n.neighbour, n.bond_id,
+                                          self.sample.bond_class)
+        return int(total), int(gb)
 
     def damage(self) -> np.ndarray:
         """Broken bonds / bonds at the start, per particle (0 where it had none)."""

@@ -1,27 +1,23 @@
 """Benchmark lsmshock's stepping in bond-updates/s, side by side with LAMMPS bpm/spring.
 
-What is measured, and how
--------------------------
-* rate = ``sim.net.n_bonds`` (bonds at the start) x steps / wall time of ``sim.advance(steps)``
-  alone, after an untimed warm-up ``advance`` (compilation, first touch); best of
-  ``--repeat``; 1 and 2 Numba threads (``numba.set_num_threads``), a fresh Simulation each.
-  Three scenes per size, ~n particles at 1 um spacing (1.155 per um^2, width 0.4 mm x
-  sqrt(n / 1e6)): ``dense`` (one crystal, no voids, piston at 10 m/s, elastic), ``porous``
-  (configs/pzt_9p3.toml: 9.3 % random voids, 10 um grains, flyer of 1/9 of the length, at
-  10 m/s so it stays nearly elastic: the bond kernel's cost) and ``porous_damaged`` (the same
-  hit at the source's 300 m/s, warmed up ``--damage-warmup`` steps so bonds broke: the contact
-  cost). Each figure carries len(sim.cand), the broken bonds and the pair-list rebuilds.
-  Voids are 50 um from 5e5 particles up, else 10 um (5 um below 3e4: the tolerance check).
-* LAMMPS bpm/spring (scripts/bench_lammps.py) at 1 and 2 MPI ranks on the dense lattice's
+* rate = ``sim.net.n_bonds`` (bonds at the start) x steps / wall time of ``sim.advance``
+  alone, after an untimed warm-up ``advance`` (compiles); best of ``--repeat`` advances; 1 and
+  2 Numba threads, a fresh Simulation each. Scenes of ~n particles (1.155 per um^2, width
+  0.4 mm x sqrt(n / 1e6)): ``dense`` (one crystal, piston at 10 m/s, elastic), ``porous``
+  (configs/pzt_9p3.toml: 9.3 % voids, 10 um grains, flyer 1/9 of the length, at 10 m/s:
+  nearly elastic, the bond kernel) and ``porous_damaged`` (300 m/s, warmed up
+  ``--damage-warmup`` steps: the contact cost). Voids 50 um from 5e5 particles, else 10 um
+  (5 um below 3e4). Each rate carries len(sim.cand), broken bonds, pair-list rebuilds and
+  the 1-min load average (2-thread figures are worthless on a busy machine).
+* LAMMPS bpm/spring (scripts/bench_lammps.py), 1 and 2 MPI ranks, on the dense lattice's
   n_cols x n_rows, same steps; ratio = lsmshock(t threads) / LAMMPS(t ranks).
-* Peak RSS of this process (getrusage ru_maxrss, a high-water mark) after each size.
-* On the largest size, one step split by kernel: each kernel timed alone (mean of
-  ``KERNEL_CALLS`` calls) on copies of the simulation's arrays, as ``ki.run_steps`` calls it;
-  kick runs twice a step; build_pairs runs only at pair-list rebuilds.
-* The memory-bandwidth bound of bond_forces: bytes of one pass (read u, neighbour, tri_mask,
-  intact, threshold when per slot; write f, intact, n_broke) per bond, against the streaming
-  bandwidth of a triad a = b + s c on 80 MB arrays (best of 5): numpy (single thread, two
-  passes: 5 arrays moved) and a Numba prange loop (3 arrays) at 1 and 2 threads.
+* Peak RSS (getrusage ru_maxrss, the process's high-water mark) after each size.
+* Largest size: each kernel of a step timed alone (best of ``KERNEL_CALLS``) on copies of
+  the simulation's arrays, called as ``ki.run_steps`` calls it (kick twice a step;
+  build_pairs only at rebuilds), and the bandwidth bound of bond_forces: bytes of one pass
+  (read u, neighbour, tri_mask, intact, threshold when per slot; write f, intact, n_broke)
+  per bond, over the streaming bandwidth of a = b + s c on 80 MB arrays, best of 5, by
+  numpy (one thread, two passes: 5 arrays moved) and a Numba prange loop (1 and 2 threads).
 
     python scripts/bench_solver.py [--sizes 1e5 1e6] [--steps 200] [--no-lammps] [--csv F]
     python scripts/bench_solver.py --quick      # 1e4 particles, 50 steps, no LAMMPS
@@ -32,6 +28,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import os
 import resource
 import sys
 import time
@@ -105,11 +102,14 @@ def measure(sample, cfg, threads: int, steps: int, warmup: int, repeat: int):
 
 
 def time_call(fn, *args) -> float:
-    fn(*args)  # compile / first touch
-    t0 = time.perf_counter()
+    """Best of ``KERNEL_CALLS`` calls (s), after one call that compiles and touches."""
+    fn(*args)
+    best = float("inf")
     for _ in range(KERNEL_CALLS):
+        t0 = time.perf_counter()
         fn(*args)
-    return (time.perf_counter() - t0) / KERNEL_CALLS
+        best = min(best, time.perf_counter() - t0)
+    return best
 
 
 def kernel_split(sim, scene: str, threads: int, step_s: float) -> dict:
@@ -207,6 +207,7 @@ def run_size(n: float, args, last: bool) -> None:
             rec |= {"warmup": warm, "wall_s": wall, "bond_updates_per_s": rate}
             rec |= {"contact_candidates": len(sim.cand), "broken_bonds": sim.broken_counts()[0]}
             rec |= {"pair_rebuilds": rebuilds, "healthy": sim.healthy()[0], "dt_s": sim.dt_s}
+            rec["loadavg_1min"] = os.getloadavg()[0]  # this process adds ~1
             log(f"  {t} thread(s): {rate:.3e} bond-updates/s, {len(sim.cand)} candidates")
             emit(rec)
             if scene == "dense":
@@ -235,14 +236,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--steps", type=int, default=200, help="timed steps per advance")
     ap.add_argument("--warmup", type=int, default=50, help="untimed steps before (and LAMMPS)")
     ap.add_argument("--damage-warmup", type=int, default=300, help="same, porous_damaged")
-    ap.add_argument("--repeat", type=int, default=1, help="timed advances, best taken")
+    ap.add_argument("--repeat", type=int, default=3, help="timed advances, best taken")
     ap.add_argument("--no-lammps", action="store_true", help="skip the LAMMPS comparison")
     ap.add_argument("--quick", action="store_true", help="smoke test: 1e4, 50 steps, no LAMMPS")
     ap.add_argument("--csv", type=Path, help="also write every record to this CSV file")
     args = ap.parse_args(argv)
     if args.quick:
         args.sizes, args.steps, args.warmup, args.damage_warmup = [1e4], 50, 10, 100
-        args.no_lammps, args.repeat = True, 1
+        args.no_lammps = True
     log(f"numba {numba.__version__}, up to {numba.config.NUMBA_NUM_THREADS} threads")
     args.bw = bandwidth()
     emit(args.bw)

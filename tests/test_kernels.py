@@ -201,3 +201,22 @@ def test_max_drift():
     u = np.array([[0.0, 0.0], [3.0, 4.0], [1.0, 0.0], [0.0, 0.0]])
     assert max_drift2(x0, u, np.array([0, 1, 2]), np.zeros((3, 2))) == 25.0
     assert math.isclose(max_drift2(x0, u, np.array([2]), np.zeros((1, 2))), 1.0)
+
+
+def test_count_broken_bonds_matches_reference(net_and_sample):
+    from lsmshock.kernels.bonds import count_broken_bonds
+
+    net, sample = net_and_sample
+    rng = np.random.default_rng(6)
+    intact = net.intact0 & rng.integers(0, 64, net.n).astype(np.uint8)
+    lost = net.intact0 & ~intact
+    # a slot counts only if its partner lost it too (as the kernels guarantee)
+    i, k = np.nonzero(((lost[:, None] >> np.arange(6, dtype=np.uint8)) & 1).astype(bool))
+    j = net.neighbour[i, k]
+    np.bitwise_and.at(intact, j, ~(np.uint8(1) << ((k + 3) % 6).astype(np.uint8)))
+    lost = net.intact0 & ~intact
+    i, k = np.nonzero(((lost[:, None] >> np.arange(6, dtype=np.uint8)) & 1).astype(bool))
+    ids = np.unique(net.bond_id[i, k])
+    total, gb = count_broken_bonds(net.intact0, intact, net.neighbour, net.bond_id,
+                                   sample.bond_class)
+    assert total == len(ids) and gb == int(np.count_nonzero(sample.bond_class[ids]))

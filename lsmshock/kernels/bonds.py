@@ -91,3 +91,23 @@ def bond_virial(u, nbr, tri, intact, blocks, dirs, spacing, out):
         out[i, 0] = sxx
         out[i, 1] = syy
         out[i, 2] = sxy
+
+
+@njit(parallel=True)
+def count_broken_bonds(intact0, intact, nbr, bond_id, bond_class):
+    """(broken bonds, broken grain-boundary bonds), each bond counted at its lower end."""
+    total = 0
+    gb = 0
+    for i in prange(intact.shape[0]):
+        lost = intact0[i] & ~intact[i]
+        t = 0
+        g = 0
+        if lost:
+            for k in range(6):
+                if (lost >> k) & 1 and nbr[i, k] > i:
+                    t += 1
+                    if bond_class[bond_id[i, k]] != 0:
+                        g += 1
+        total += t
+        gb += g
+    return total, gb
