@@ -61,9 +61,9 @@ class Simulation:
         self.f = np.zeros((n, 2))
         self.intact = net.intact0.copy()
         self.acc = np.zeros(ki.N_ACC)
-        self._n_broke = np.zeros(n, np.uint8)
         self.not_driven = np.ones(n, bool)
         self.not_driven[self.load.driven] = False
+        self._driven_mask = (~self.not_driven).astype(np.uint8)
         self.kinetic0_j = self.kinetic_energy()
         c = cfg.contact
         self._cutoff = net.spacing_m * (1 + c.skin)
@@ -86,7 +86,7 @@ class Simulation:
         self.cenergy = np.zeros(len(cand))
         self.cvirial = np.zeros((len(cand), 3))
         self.acc[ki.ACC_SINCE_BUILD] = 0
-        self.acc[ki.ACC_BROKE_SINCE_BUILD] = 0
+        self.acc[ki.ACC_BROKEN_AT_BUILD] = kb.count_broken_slots(self.net.intact0, intact)
 
     def _contact_into(self, f: np.ndarray, virial: bool = False) -> None:
         if len(self.cand):
@@ -130,12 +130,14 @@ class Simulation:
                 n.neighbour,
                 n.tri_mask,
                 self.intact,
+                n.intact0,
                 n.threshold_j,
                 n.uniform_threshold,
                 n.blocks,
                 n.knks,
                 n.directions,
                 ld.driven,
+                self._driven_mask,
                 ld.v_drive,
                 ld.dashpot,
                 ld.dashpot_c,
@@ -153,7 +155,6 @@ class Simulation:
                 self.power,
                 self.cenergy,
                 self.cvirial,
-                self._n_broke,
                 self.acc,
             )
             done += k
@@ -180,17 +181,7 @@ class Simulation:
         scratch = self.intact.copy()
         thr = np.full((1, 1), np.inf)
         kb.bond_forces(
-            self.u,
-            n.neighbour,
-            n.tri_mask,
-            scratch,
-            thr,
-            True,
-            n.blocks,
-            n.knks,
-            n.directions,
-            f,
-            np.zeros(n.n, np.uint8),
+            self.u, n.neighbour, n.tri_mask, scratch, thr, True, n.blocks, n.knks, n.directions, f
         )
         return f
 
@@ -214,8 +205,9 @@ class Simulation:
     def broken_counts(self) -> tuple[int, int]:
         """(broken bonds, broken grain-boundary bonds), each bond counted once."""
         n = self.net
-        total, gb = kb.count_broken_bonds(n.intact0, self.intact, n.neighbour, n.bond_id,
-                                          self.sample.bond_class)
+        total, gb = kb.count_broken_bonds(
+            n.intact0, self.intact, n.neighbour, n.bond_id, self.sample.bond_class
+        )
         return int(total), int(gb)
 
     def damage(self) -> np.ndarray:

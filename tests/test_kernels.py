@@ -9,7 +9,7 @@ import pytest
 from reference import bond_forces_ref, contact_ref
 
 from lsmshock.config import load_config
-from lsmshock.kernels.bonds import bond_forces, bond_virial, count_broken
+from lsmshock.kernels.bonds import bond_forces, bond_virial, count_broken_slots
 from lsmshock.kernels.contact import build_pairs, contact_forces, max_drift2
 from lsmshock.network import build_network
 from lsmshock.sample import build_sample
@@ -35,7 +35,7 @@ def test_bond_forces_match_reference_and_break_the_same_bonds(net_and_sample):
     rng = np.random.default_rng(0)
     u = rng.normal(scale=6e-9, size=(net.n, 2))  # large enough that some bonds break
     thr = net.threshold_j
-    f, intact, nb = np.zeros((net.n, 2)), net.intact0.copy(), np.zeros(net.n, np.uint8)
+    f, intact = np.zeros((net.n, 2)), net.intact0.copy()
     bond_forces(
         u,
         net.neighbour,
@@ -47,7 +47,6 @@ def test_bond_forces_match_reference_and_break_the_same_bonds(net_and_sample):
         net.knks,
         net.directions,
         f,
-        nb,
     )
     f_ref, intact_ref = bond_forces_ref(
         u, net.neighbour, net.tri_mask, net.intact0, thr, net.blocks, net.knks, net.directions
@@ -55,8 +54,9 @@ def test_bond_forces_match_reference_and_break_the_same_bonds(net_and_sample):
     assert np.array_equal(intact, intact_ref)
     assert np.allclose(f, f_ref, rtol=1e-12, atol=1e-20)
     broken = net.intact0 & ~intact
-    assert 0 < count_broken(nb) < np.count_nonzero(net.neighbour >= 0)
-    assert count_broken(nb) == sum(bin(b).count("1") for b in broken)
+    n_lost = count_broken_slots(net.intact0, intact)
+    assert 0 < n_lost < np.count_nonzero(net.neighbour >= 0)
+    assert n_lost == sum(bin(b).count("1") for b in broken)
 
 
 def test_both_ends_of_a_bond_agree(net_and_sample):
@@ -74,7 +74,6 @@ def test_both_ends_of_a_bond_agree(net_and_sample):
         net.knks,
         net.directions,
         np.zeros((net.n, 2)),
-        np.zeros(net.n, np.uint8),
     )
     i, k = np.nonzero(net.neighbour >= 0)
     j = net.neighbour[i, k]
@@ -217,6 +216,7 @@ def test_count_broken_bonds_matches_reference(net_and_sample):
     lost = net.intact0 & ~intact
     i, k = np.nonzero(((lost[:, None] >> np.arange(6, dtype=np.uint8)) & 1).astype(bool))
     ids = np.unique(net.bond_id[i, k])
-    total, gb = count_broken_bonds(net.intact0, intact, net.neighbour, net.bond_id,
-                                   sample.bond_class)
+    total, gb = count_broken_bonds(
+        net.intact0, intact, net.neighbour, net.bond_id, sample.bond_class
+    )
     assert total == len(ids) and gb == int(np.count_nonzero(sample.bond_class[ids]))

@@ -104,19 +104,7 @@ def two_particle_network():
 def step_bond(u, intact, thr):
     nbr, tri, table, knks = two_particle_network()
     f = np.zeros((2, 2))
-    bond_forces(
-        u,
-        nbr,
-        tri,
-        intact,
-        np.full((1, 1), thr),
-        True,
-        table,
-        knks,
-        directions(),
-        f,
-        np.zeros(2, np.uint8),
-    )
+    bond_forces(u, nbr, tri, intact, np.full((1, 1), thr), True, table, knks, directions(), f)
     return f
 
 

@@ -174,17 +174,20 @@ def regression_figures(tmp: Path) -> dict:
     return {"step": result.summary["step"], **{k: float(last[k]) for k in keys}}
 
 
-#: Relative tolerances. Fracture is chaotic: the same machine and Numba give bitwise
-#: equal runs, but a CPU that fuses multiply-adds differently moves the figures a little.
+#: Relative tolerances: 4 standard deviations of each figure over five runs that differ
+#: only in rounding (run.chunk_steps = 50, 100, 200, 400, 999 regroup the fused half
+#: kicks), measured 2026-12-12. Fracture is chaotic: the same machine and Numba give
+#: bitwise equal runs, but rounding differences grow; the elastic energy left in a
+#: shattered sample is the most sensitive figure (7.6 % spread).
 TOLERANCE = {
     "broken_bonds": 0.02,
-    "broken_gb_bonds": 0.03,
-    "kinetic_energy_j": 0.02,
-    "elastic_energy_j": 0.03,
-    "dissipated_energy_j": 0.03,
+    "broken_gb_bonds": 0.02,
+    "kinetic_energy_j": 0.025,
+    "elastic_energy_j": 0.30,
+    "dissipated_energy_j": 0.05,
     "momentum_x_kg_m_s": 0.01,
 }
-REAR_VELOCITY_ABS = 5.0  # m/s, of a rear surface moving at ~100 m/s
+REAR_VELOCITY_ABS = 4.0  # m/s (0.3 % spread of ~260 m/s, times 4, rounded up)
 
 
 def test_small_regression_run(tmp_path):

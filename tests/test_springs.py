@@ -84,7 +84,6 @@ def forces(net, u):
         net.knks,
         net.directions,
         f,
-        np.zeros(net.n, np.uint8),
     )
     return f
 

@@ -20,15 +20,13 @@ from lsmshock.kernels import njit
 
 
 @njit(parallel=True)
-def bond_forces(u, nbr, tri, intact, thr, uniform_thr, blocks, knks, dirs, f, n_broke):
-    """Write bond forces into ``f`` (n, 2); clear the ``intact`` bits of bonds that break
-    and write how many slots of each particle broke into ``n_broke`` (n,) uint8."""
+def bond_forces(u, nbr, tri, intact, thr, uniform_thr, blocks, knks, dirs, f):
+    """Write bond forces into ``f`` (n, 2); clear the ``intact`` bits of bonds that break."""
     n = u.shape[0]
     for i in prange(n):
         fx = 0.0
         fy = 0.0
         bits = intact[i]
-        broke = 0
         uix = u[i, 0]
         uiy = u[i, 1]
         for k in range(6):
@@ -46,22 +44,26 @@ def bond_forces(u, nbr, tri, intact, thr, uniform_thr, blocks, knks, dirs, f, n_
                 t = thr[0, 0] if uniform_thr else thr[i, k]
                 if energy >= t:
                     bits &= ~np.uint8(1 << k)
-                    broke += 1
                 else:
                     fx += blocks[k, m, 0, 0] * dx + blocks[k, m, 0, 1] * dy
                     fy += blocks[k, m, 1, 0] * dx + blocks[k, m, 1, 1] * dy
         f[i, 0] = fx
         f[i, 1] = fy
         intact[i] = bits
-        n_broke[i] = broke
 
 
 @njit(parallel=True)
-def count_broken(n_broke):
-    """Σ n_broke (an integer sum: the same for any thread count)."""
+def count_broken_slots(intact0, intact):
+    """Slots broken since the start, Σ popcount(intact0 & ~intact) (2 per bond; an
+    integer sum, so the same for any thread count)."""
     total = 0
-    for i in prange(n_broke.shape[0]):
-        total += n_broke[i]
+    for i in prange(intact.shape[0]):
+        lost = np.int64(intact0[i]) & ~np.int64(intact[i])
+        c = 0
+        while lost:
+            lost &= lost - 1
+            c += 1
+        total += c
     return total
 
 

@@ -1,17 +1,23 @@
 """Velocity-Verlet stepping of the whole network, one compiled chunk of steps at a time.
 
-Order of one step (MODEL.md §7):
+Order of one step (MODEL.md §7), with h = Δt / 2m:
 
-1. v ← v + (Δt / 2m) f;  driven particles: v ← v_drive
-2. u ← u + Δt v
-3. f ← bond forces (fracture check inside) + contact forces + dashpot −c v
-4. v ← v + (Δt / 2m) f;  driven particles: v ← v_drive
-5. accumulate: work of the driven particles −½ (F_n + F_{n+1}) · v_drive Δt and their
-   impulse −½ (F_n + F_{n+1}) Δt, dashpot and friction dissipation, broken bonds.
+1. v ← v + h f;  driven particles: v ← v_drive;  u ← u + Δt v
+2. f ← bond forces (fracture check inside) + contact forces + dashpot −c v
+3. v ← v + h f;  driven particles: v ← v_drive
+4. accumulate: work of the driven particles −½ (F_n + F_{n+1}) · v_drive Δt and their
+   impulse −½ (F_n + F_{n+1}) Δt, dashpot and friction dissipation.
+
+Inside a chunk the closing half kick (3) of one step and the opening one (1) of the next
+are one pass, v ← v + 2h f, fused with the drift: two parallel regions per step in a
+scene without contact (each region waits for every thread, so fewer is faster on a
+shared machine). At the end of a chunk the half kick closes, so the state between chunks
+is the velocity-Verlet state (u, v, f at one time). Chunk boundaries depend only on the
+step count, so runs stay bitwise reproducible and resumable.
 
 The loop stops early (returning the steps done) when the contact pair list must be
-rebuilt: a candidate moved more than half the skin, or bonds broke since the list was
-built and ``rebuild_after`` steps have passed.
+rebuilt: a candidate drifted more than half the skin, or bonds broke since the list was
+built (checked every ``rebuild_after`` steps).
 """
 
 from __future__ import annotations
@@ -19,7 +25,7 @@ from __future__ import annotations
 from numba import prange
 
 from lsmshock.kernels import njit
-from lsmshock.kernels.bonds import bond_forces, count_broken
+from lsmshock.kernels.bonds import bond_forces, count_broken_slots
 from lsmshock.kernels.contact import contact_forces, max_drift2
 
 # slots of the float64 accumulator array ``acc`` carried between chunks (and checkpoints)
@@ -29,7 +35,7 @@ ACC_FRICTION = 2  # energy dissipated by contact friction (J)
 ACC_BROKEN_SLOTS = 3  # broken slots since the start (2 per bond)
 ACC_DRIVE_FX = 4  # x force on the driven particles at the last step (N)
 ACC_SINCE_BUILD = 5  # steps since the contact pair list was built
-ACC_BROKE_SINCE_BUILD = 6  # slots broken since the pair list was built
+ACC_BROKEN_AT_BUILD = 6  # broken slots when the pair list was built
 ACC_IMPULSE_X = 7  # impulse given by the driven particles to the rest (N s)
 ACC_IMPULSE_Y = 8
 ACC_DRIVE_FY = 9  # y force on the driven particles at the last step (N)
@@ -38,29 +44,37 @@ STOP_DONE, STOP_REBUILD = 0, 1
 
 
 @njit(parallel=True)
-def kick(v, f, h):
-    """v ← v + h f (h = Δt / 2m)."""
+def kick(v, f, h, driven_mask, v_drive):
+    """v ← v + h f, driven particles v ← v_drive."""
     for i in prange(v.shape[0]):
-        v[i, 0] += h * f[i, 0]
-        v[i, 1] += h * f[i, 1]
+        if driven_mask[i]:
+            v[i, 0] = v_drive[0]
+            v[i, 1] = v_drive[1]
+        else:
+            v[i, 0] += h * f[i, 0]
+            v[i, 1] += h * f[i, 1]
 
 
 @njit(parallel=True)
-def drift(u, v, dt):
-    """u ← u + Δt v."""
-    for i in prange(u.shape[0]):
+def kick_drift(u, v, f, h, dt, driven_mask, v_drive):
+    """v ← v + h f (driven: v ← v_drive), then u ← u + Δt v, in one pass."""
+    for i in prange(v.shape[0]):
+        if driven_mask[i]:
+            v[i, 0] = v_drive[0]
+            v[i, 1] = v_drive[1]
+        else:
+            v[i, 0] += h * f[i, 0]
+            v[i, 1] += h * f[i, 1]
         u[i, 0] += dt * v[i, 0]
         u[i, 1] += dt * v[i, 1]
 
 
 @njit()
-def _drive(v, f, driven, v_drive):
-    """Impose the driven velocity; return the force the rest exerts on the driven set."""
+def _drive_force(f, driven):
+    """The force the rest exerts on the driven set."""
     fx = 0.0
     fy = 0.0
     for a in range(driven.shape[0]):
-        v[driven[a], 0] = v_drive[0]
-        v[driven[a], 1] = v_drive[1]
         fx += f[driven[a], 0]
         fy += f[driven[a], 1]
     return fx, fy
@@ -90,12 +104,14 @@ def run_steps(
     nbr,
     tri,
     intact,
+    intact0,
     thr,
     uniform_thr,
     blocks,
     knks,
     dirs,
     driven,
+    driven_mask,
     v_drive,
     dash_idx,
     dash_c,
@@ -113,18 +129,18 @@ def run_steps(
     power,
     cenergy,
     cvirial,
-    n_broke,
     acc,
 ):
     """Advance up to ``nsteps`` steps in place; returns (steps done, stop reason)."""
     h = 0.5 * dt / mass
     has_contact = cand.shape[0] > 0
+    reason = STOP_DONE
+    done = nsteps
+    kick_drift(u, v, f, h, dt, driven_mask, v_drive)
     for step in range(nsteps):
-        kick(v, f, h)
-        _drive(v, f, driven, v_drive)
-        drift(u, v, dt)
-        bond_forces(u, nbr, tri, intact, thr, uniform_thr, blocks, knks, dirs, f, n_broke)
-        broke = count_broken(n_broke)
+        if step > 0:
+            kick_drift(u, v, f, 2.0 * h, dt, driven_mask, v_drive)
+        bond_forces(u, nbr, tri, intact, thr, uniform_thr, blocks, knks, dirs, f)
         if has_contact:
             contact_forces(
                 x0,
@@ -146,9 +162,9 @@ def run_steps(
                 cvirial,
                 False,
             )
-        absorbed = _dashpot(v, f, dash_idx, dash_c)
-        kick(v, f, h)
-        fx, fy = _drive(v, f, driven, v_drive)
+            acc[ACC_FRICTION] += power.sum() * dt
+        acc[ACC_DASHPOT] += _dashpot(v, f, dash_idx, dash_c) * dt
+        fx, fy = _drive_force(f, driven)
         mean_fx = 0.5 * (acc[ACC_DRIVE_FX] + fx)  # trapezoid over the step
         mean_fy = 0.5 * (acc[ACC_DRIVE_FY] + fy)
         acc[ACC_WORK] -= (mean_fx * v_drive[0] + mean_fy * v_drive[1]) * dt
@@ -156,14 +172,15 @@ def run_steps(
         acc[ACC_IMPULSE_Y] -= mean_fy * dt
         acc[ACC_DRIVE_FX] = fx
         acc[ACC_DRIVE_FY] = fy
-        acc[ACC_DASHPOT] += absorbed * dt
-        if has_contact:
-            acc[ACC_FRICTION] += power.sum() * dt
-        acc[ACC_BROKEN_SLOTS] += broke
-        acc[ACC_BROKE_SINCE_BUILD] += broke
         acc[ACC_SINCE_BUILD] += 1
-        if acc[ACC_BROKE_SINCE_BUILD] > 0 and acc[ACC_SINCE_BUILD] >= rebuild_after:
-            return step + 1, STOP_REBUILD
+        if acc[ACC_SINCE_BUILD] % rebuild_after == 0:
+            acc[ACC_BROKEN_SLOTS] = count_broken_slots(intact0, intact)
+            if acc[ACC_BROKEN_SLOTS] > acc[ACC_BROKEN_AT_BUILD]:
+                reason, done = STOP_REBUILD, step + 1
+                break
         if has_contact and max_drift2(x0, u, cand, ref) > half_skin2:
-            return step + 1, STOP_REBUILD
-    return nsteps, STOP_DONE
+            reason, done = STOP_REBUILD, step + 1
+            break
+    kick(v, f, h, driven_mask, v_drive)
+    acc[ACC_BROKEN_SLOTS] = count_broken_slots(intact0, intact)
+    return done, reason
