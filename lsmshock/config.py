@@ -161,7 +161,10 @@ class Contact:
         le=2,
     )
     rebuild_after_steps: int = key(
-        10, "rebuild the pair list this many steps after bonds break", ge=1, le=100000
+        20,
+        "every this many steps, rebuild the pair list if bonds broke since it was built",
+        ge=1,
+        le=100000,
     )
 
 

@@ -35,7 +35,7 @@ class Network:
     bond_id: np.ndarray  # (n, 6) int32 index into Sample.bonds, -1 where none
     intact0: np.ndarray  # (n,) uint8 bitmask of the slots bonded at the start
     lattice_bits: np.ndarray  # (n,) uint8 bitmask of the slots whose site is in the scene
-    threshold_j: np.ndarray  # (n, 6) float64 U_s per slot, or (1, 1) when uniform
+    threshold_j: np.ndarray  # (n, 6) float32 U_s per slot, or (1, 1) float64 when uniform
     blocks: np.ndarray  # (6, 4, 2, 2) S blocks, N/m
     knks: np.ndarray  # (6, 4, 2) bond-frame (kn, ks), N/m
     directions: np.ndarray  # (6, 2) unit vectors
@@ -104,7 +104,9 @@ def build_network(sample: Sample, cfg: Config) -> Network:
     if thr_b.size and np.all(thr_b == thr_b[0]):
         threshold = np.full((1, 1), thr_b[0])
     else:
-        threshold = np.where(bid >= 0, thr_b[np.maximum(bid, 0)], np.inf)
+        # float32: half the memory traffic of the hot loop; a threshold is a material
+        # figure, not a 7-digit one, and both ends of a bond read the same value
+        threshold = np.where(bid >= 0, thr_b[np.maximum(bid, 0)], np.inf).astype(np.float32)
     bits = (nbr >= 0).astype(np.uint8) << np.arange(N_SLOTS, dtype=np.uint8)
     area = math.sqrt(3) / 2 * l * l
     return Network(

@@ -32,7 +32,7 @@ class TimeStepTooLarge(ValueError):
     """run.dt_s exceeds the stability bound of the network."""
 
 
-STATE_ARRAYS = ("u", "v", "f", "intact", "acc")
+STATE_ARRAYS = ("u", "v", "f", "intact", "acc", "slot_energy", "slot_power")
 
 
 class Simulation:
@@ -61,6 +61,8 @@ class Simulation:
         self.f = np.zeros((n, 2))
         self.intact = net.intact0.copy()
         self.acc = np.zeros(ki.N_ACC)
+        self.slot_power = np.zeros(n)  # friction power / contact energy of broken bonds
+        self.slot_energy = np.zeros(n)
         self.not_driven = np.ones(n, bool)
         self.not_driven[self.load.driven] = False
         self._driven_mask = (~self.not_driven).astype(np.uint8)
@@ -69,6 +71,8 @@ class Simulation:
         self._cutoff = net.spacing_m * (1 + c.skin)
         self._half_skin2 = (0.5 * c.skin * net.spacing_m) ** 2
         self._c_cap = net.mass_kg / (12 * self.dt_s)  # friction cap, kernels/contact.py
+        self._u_tiny = 1e-24 * net.spacing_m  # flush-to-zero, kernels/integrate.py
+        self._v_tiny = 1e-24 * net.spacing_m / self.dt_s
         self._pairs_for(self.intact)
         self._contact_into(self.f)  # regions may touch at t = 0
 
@@ -76,12 +80,12 @@ class Simulation:
     def _pairs_for(self, intact: np.ndarray) -> None:
         """Candidates (missing a bond towards a site of the scene) and their pair list."""
         cand = np.flatnonzero(intact != self.net.lattice_bits).astype(np.int64)
-        xy = self.positions()
-        if not np.isfinite(xy[cand]).all():  # blown up: healthy() reports it after the chunk
-            cand = cand[:0]
-        self.cand = cand
-        self.offsets, self.partners = kc.build_pairs(xy, cand, self._cutoff, self.net.width_m)
-        self.ref = xy[cand].copy()
+        xy = self.net.reference_m[cand] + self.u[cand]
+        if not np.isfinite(xy).all():  # blown up: healthy() reports it after the chunk
+            cand, xy = cand[:0], xy[:0]
+        local = np.arange(len(cand), dtype=np.int64)
+        self.offsets, partners = kc.build_pairs(xy, local, self._cutoff, self.net.width_m)
+        self.cand, self.partners, self.ref = cand, cand[partners], xy
         self.power = np.zeros(len(cand))
         self.cenergy = np.zeros(len(cand))
         self.cvirial = np.zeros((len(cand), 3))
@@ -156,6 +160,10 @@ class Simulation:
                 self.cenergy,
                 self.cvirial,
                 self.acc,
+                self._u_tiny,
+                self._v_tiny,
+                self.slot_power,
+                self.slot_energy,
             )
             done += k
             self.step += k
@@ -200,7 +208,7 @@ class Simulation:
         """½ uᵀ K u = −½ Σ u·f_bond (exact while K is symmetric, MODEL.md §3a) plus the
         contact energy ½ kn (l − r)²."""
         e = -0.5 * float(np.sum(self.u * self.bond_forces_now()))
-        return e + float(self.cenergy.sum())
+        return e + float(self.cenergy.sum()) + float(self.slot_energy.sum())
 
     def broken_counts(self) -> tuple[int, int]:
         """(broken bonds, broken grain-boundary bonds), each bond counted once."""
@@ -228,6 +236,24 @@ class Simulation:
         if len(self.cand):
             self._contact_into(np.zeros_like(self.u), virial=True)
             w[self.cand] += self.cvirial
+        c = self.cfg.contact
+        kc.slot_contacts(
+            self.u,
+            self.v,
+            n.neighbour,
+            n.intact0,
+            self.intact,
+            n.directions,
+            n.contact_kn,
+            c.friction,
+            self._c_cap,
+            n.spacing_m,
+            np.zeros_like(self.u),
+            self.slot_power.copy(),
+            self.slot_energy.copy(),
+            w,
+            True,
+        )
         return w / (2 * n.area_m2 * n.thickness_m)
 
     def momentum_x(self) -> float:
@@ -281,14 +307,7 @@ class Simulation:
 
     # ------------------------------------------------------------------ state
     def state(self) -> dict[str, np.ndarray]:
-        return {
-            "u": self.u,
-            "v": self.v,
-            "f": self.f,
-            "intact": self.intact,
-            "acc": self.acc,
-            "step": np.array(self.step),
-        }
+        return {**{name: getattr(self, name) for name in STATE_ARRAYS}, "step": np.array(self.step)}
 
     def load_state(self, st: dict) -> None:
         for name in STATE_ARRAYS:

@@ -13,9 +13,9 @@
   n_cols x n_rows, same steps; ratio = lsmshock(t threads) / LAMMPS(t ranks).
 * Peak RSS (getrusage ru_maxrss, the process's high-water mark) after each size.
 * Largest size: each kernel of a step timed alone (best of ``KERNEL_CALLS``) on copies of
-  the simulation's arrays, called as ``ki.run_steps`` calls it (kick twice a step;
+  the simulation's arrays, called as ``ki.run_steps`` calls it (one fused kick-drift a step;
   build_pairs only at rebuilds), and the bandwidth bound of bond_forces: bytes of one pass
-  (read u, neighbour, tri_mask, intact, threshold when per slot; write f, intact, n_broke)
+  (read u, neighbour, tri_mask, intact, threshold when per slot; write f, intact)
   per bond, over the streaming bandwidth of a = b + s c on 80 MB arrays, best of 5, by
   numpy (one thread, two passes: 5 arrays moved) and a Numba prange loop (1 and 2 threads).
 
@@ -117,11 +117,10 @@ def kernel_split(sim, scene: str, threads: int, step_s: float) -> dict:
     numba.set_num_threads(threads)
     n, c = sim.net, sim.cfg.contact
     u, v, f, intact = sim.u.copy(), sim.v.copy(), sim.f.copy(), sim.intact.copy()
-    n_broke = np.zeros(n.n, np.uint8)
     ba = (u, n.neighbour, n.tri_mask, intact, n.threshold_j, n.uniform_threshold, n.blocks)
-    ba += (n.knks, n.directions, f, n_broke)
+    ba += (n.knks, n.directions, f)
     t = {"bond_forces": time_call(kb.bond_forces, *ba)}
-    t["count_broken"] = time_call(kb.count_broken, n_broke)
+    t["count_broken_slots"] = time_call(kb.count_broken_slots, n.intact0, intact)
     m = len(sim.cand)
     if m:
         cutoff, xy = n.spacing_m * (1 + c.skin), n.reference_m + u
@@ -132,13 +131,14 @@ def kernel_split(sim, scene: str, threads: int, step_s: float) -> dict:
         ca += (np.zeros(m), np.zeros(m), np.zeros((m, 3)), False)
         t["contact_forces"] = time_call(kc.contact_forces, *ca)
         t["max_drift2"] = time_call(kc.max_drift2, n.reference_m, u, sim.cand, sim.ref)
-    t["kick"] = time_call(ki.kick, v, f, 0.5 * sim.dt_s / n.mass_kg)
-    t["drift"] = time_call(ki.drift, u, v, sim.dt_s)
-    per_step = sum(t.values()) + t["kick"] - t.get("build_pairs", 0.0)
+    h, mask, vd = 0.5 * sim.dt_s / n.mass_kg, sim._driven_mask, sim.load.v_drive
+    t["kick_drift"] = time_call(ki.kick_drift, u, v, f, 2 * h, sim.dt_s, mask, vd)
+    # one fused kick-drift and one bond pass per step; the popcount runs every
+    # contact.rebuild_after_steps steps
+    per_step = sum(t.values()) - t.get("build_pairs", 0.0) - t["count_broken_slots"]
     rec = {"kind": "kernels", "scene": scene, "threads": threads, "step_s": step_s}
     rec |= {f"{k}_s": s for k, s in t.items()} | {"sum_per_step_s": per_step}
     rec |= {f"{k}_frac": s / step_s for k, s in t.items() if k != "build_pairs"}
-    rec["kick_frac"] *= 2  # twice a step
     return rec
 
 
@@ -178,7 +178,7 @@ def bond_bound(sim, scene: str, bw: dict, splits: list[dict]) -> dict:
     n = sim.net
     read = sim.u.nbytes + n.neighbour.nbytes + n.tri_mask.nbytes + sim.intact.nbytes
     read += 0 if n.uniform_threshold else n.threshold_j.nbytes
-    written = sim.f.nbytes + sim.intact.nbytes + n.n  # f, intact, n_broke (uint8)
+    written = sim.f.nbytes + sim.intact.nbytes  # f, intact
     per_bond = (read + written) / n.n_bonds
     rec = {"kind": "bond_bound", "scene": scene, "bytes_per_bond_update": per_bond}
     rec["bound_numpy_per_s"] = bw["numpy_gb_s"] * 1e9 / per_bond

@@ -174,20 +174,20 @@ def regression_figures(tmp: Path) -> dict:
     return {"step": result.summary["step"], **{k: float(last[k]) for k in keys}}
 
 
-#: Relative tolerances: 4 standard deviations of each figure over five runs that differ
-#: only in rounding (run.chunk_steps = 50, 100, 200, 400, 999 regroup the fused half
-#: kicks), measured 2026-12-12. Fracture is chaotic: the same machine and Numba give
-#: bitwise equal runs, but rounding differences grow; the elastic energy left in a
-#: shattered sample is the most sensitive figure (7.6 % spread).
+#: Relative tolerances. Five runs that differ only in rounding (run.chunk_steps = 50, 100,
+#: 200, 400, 999 regroup the fused half kicks) agree to 1e-10 and to the bond (measured
+#: 2026-12-12, after broken bonds got their slot contacts; before, stale pair lists
+#: made the run chaotic, with a 7.6 % spread in elastic energy). The tolerances leave
+#: room for another compiler or CPU, and still catch any change of the physics.
 TOLERANCE = {
-    "broken_bonds": 0.02,
-    "broken_gb_bonds": 0.02,
-    "kinetic_energy_j": 0.025,
-    "elastic_energy_j": 0.30,
-    "dissipated_energy_j": 0.05,
-    "momentum_x_kg_m_s": 0.01,
+    "broken_bonds": 0.002,
+    "broken_gb_bonds": 0.002,
+    "kinetic_energy_j": 1e-6,
+    "elastic_energy_j": 1e-5,
+    "dissipated_energy_j": 1e-6,
+    "momentum_x_kg_m_s": 1e-6,
 }
-REAR_VELOCITY_ABS = 4.0  # m/s (0.3 % spread of ~260 m/s, times 4, rounded up)
+REAR_VELOCITY_ABS = 1e-3  # m/s, of a rear surface moving at ~260 m/s
 
 
 def test_small_regression_run(tmp_path):
@@ -199,3 +199,28 @@ def test_small_regression_run(tmp_path):
     for key, rel in TOLERANCE.items():
         assert got[key] == pytest.approx(want[key], rel=rel), key
     assert abs(got["rear_velocity_m_s"] - want["rear_velocity_m_s"]) < REAR_VELOCITY_ABS
+
+
+def test_results_do_not_depend_on_the_pair_list_cadence(tmp_path):
+    """Broken bonds' partners touch from the step they break (slot contacts), so the
+    pair-list rebuild cadence may not change the outcome; a stale list once let them
+    overlap unseen and created energy at the next rebuild (26 % more broken bonds)."""
+    rows = []
+    for every in (1, 50):
+        out = tmp_path / f"every{every}"
+        run_in(
+            out,
+            sets=[
+                "run.duration_s=10e-9",
+                "loading.velocity_m_s=300",
+                f"contact.rebuild_after_steps={every}",
+            ],
+        )
+        with (out / "series.csv").open() as fh:
+            rows.append(list(csv.DictReader(fh))[-1])
+    a, b = rows
+    assert int(a["broken_bonds"]) > 1000
+    assert int(a["broken_bonds"]) == pytest.approx(int(b["broken_bonds"]), rel=0.01)
+    put_in = float(a["initial_kinetic_energy_j"])
+    for r in rows:
+        assert abs(float(r["unaccounted_energy_j"])) < 0.03 * put_in

@@ -138,11 +138,11 @@ def contact_forces(
             r2 = rx * rx + ry * ry
             if r2 >= spacing * spacing or r2 == 0.0:
                 continue
-            bonded = False
+            neighbour = False  # bonded, or a broken bond's partner: slot_contacts has it
             for k in range(6):
-                if nbr[i, k] == j and (intact[i] >> k) & 1:
-                    bonded = True
-            if bonded:
+                if nbr[i, k] == j:
+                    neighbour = True
+            if neighbour:
                 continue
             r = math.sqrt(r2)
             nx = rx / r
@@ -189,3 +189,67 @@ def max_drift2(x0, u, cand, ref):
         dy = x0[i, 1] + u[i, 1] - ref[a, 1]
         m = max(m, dx * dx + dy * dy)
     return m
+
+
+@njit(parallel=True)
+def slot_contacts(
+    u, v, nbr, intact0, intact, dirs, kn, mu, c_cap, spacing, f, power, energy, virial, want_virial
+):
+    """Contact between the two ends of every broken bond, from the slot table.
+
+    A broken bond's partners touch from the step it breaks, before any pair-list
+    rebuild: a stale list would let them overlap unseen and then push them apart with
+    a large kn (l − r) at the next rebuild, creating energy. The bond vector is the
+    lattice one, l n_k + u_j − u_i (no periodic image needed). Adds to ``f``; writes the
+    friction power (W, half per pair) and contact energy (J, half per pair) of each
+    particle with a broken bond into ``power`` and ``energy`` (and with ``want_virial``
+    Σ_j r_ij ⊗ f_ij as (xx, yy, xy) into ``virial`` (n, 3)); returns the total power.
+    """
+    total = 0.0
+    for i in prange(u.shape[0]):
+        lost = np.int64(intact0[i]) & ~np.int64(intact[i])
+        if lost == 0:
+            continue
+        fx = 0.0
+        fy = 0.0
+        pw = 0.0
+        en = 0.0
+        for k in range(6):
+            if (lost >> k) & 1:
+                j = nbr[i, k]
+                dx = u[j, 0] - u[i, 0]
+                dy = u[j, 1] - u[i, 1]
+                rx = spacing * dirs[k, 0] + dx
+                ry = spacing * dirs[k, 1] + dy
+                r2 = rx * rx + ry * ry
+                if r2 < spacing * spacing and r2 > 0.0:
+                    r = math.sqrt(r2)
+                    nx = rx / r
+                    ny = ry / r
+                    fn = kn * (spacing - r)
+                    px = -fn * nx
+                    py = -fn * ny
+                    en += 0.25 * kn * (spacing - r) ** 2
+                    wx = v[j, 0] - v[i, 0]
+                    wy = v[j, 1] - v[i, 1]
+                    wn = wx * nx + wy * ny
+                    tx = wx - wn * nx
+                    ty = wy - wn * ny
+                    vt = math.sqrt(tx * tx + ty * ty)
+                    if mu > 0.0 and vt > 0.0:
+                        ft = min(mu * fn, c_cap * vt) / vt
+                        px += ft * tx
+                        py += ft * ty
+                        pw += 0.5 * ft * vt * vt
+                    fx += px
+                    fy += py
+                    if want_virial:
+                        virial[i, 0] += rx * px
+                        virial[i, 1] += ry * py
+                        virial[i, 2] += 0.5 * (rx * py + ry * px)
+        f[i, 0] += fx
+        f[i, 1] += fy
+        power[i] = pw
+        energy[i] = en
+        total += pw
+    return total

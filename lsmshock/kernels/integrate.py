@@ -3,7 +3,8 @@
 Order of one step (MODEL.md §7), with h = Δt / 2m:
 
 1. v ← v + h f;  driven particles: v ← v_drive;  u ← u + Δt v
-2. f ← bond forces (fracture check inside) + contact forces + dashpot −c v
+2. f ← bond forces (fracture check inside) + contact between the ends of broken bonds
+   (from the slot table) + contact of other candidate pairs (pair list) + dashpot −c v
 3. v ← v + h f;  driven particles: v ← v_drive
 4. accumulate: work of the driven particles −½ (F_n + F_{n+1}) · v_drive Δt and their
    impulse −½ (F_n + F_{n+1}) Δt, dashpot and friction dissipation.
@@ -26,7 +27,7 @@ from numba import prange
 
 from lsmshock.kernels import njit
 from lsmshock.kernels.bonds import bond_forces, count_broken_slots
-from lsmshock.kernels.contact import contact_forces, max_drift2
+from lsmshock.kernels.contact import contact_forces, max_drift2, slot_contacts
 
 # slots of the float64 accumulator array ``acc`` carried between chunks (and checkpoints)
 ACC_WORK = 0  # work done by the driven particles on the rest (J)
@@ -56,17 +57,24 @@ def kick(v, f, h, driven_mask, v_drive):
 
 
 @njit(parallel=True)
-def kick_drift(u, v, f, h, dt, driven_mask, v_drive):
-    """v ← v + h f (driven: v ← v_drive), then u ← u + Δt v, in one pass."""
+def kick_drift(u, v, f, h, dt, driven_mask, v_drive, u_tiny, v_tiny):
+    """v ← v + h f (driven: v ← v_drive), then u ← u + Δt v, in one pass.
+
+    Components below ``u_tiny`` / ``v_tiny`` (set 24 orders of magnitude below the
+    lattice's scales) are set to zero: the exponential tail ahead of a front otherwise
+    underflows into subnormal numbers, on which every operation is ~50x slower (it
+    doubled the cost of a whole step on a 1e6 lattice).
+    """
     for i in prange(v.shape[0]):
-        if driven_mask[i]:
-            v[i, 0] = v_drive[0]
-            v[i, 1] = v_drive[1]
-        else:
-            v[i, 0] += h * f[i, 0]
-            v[i, 1] += h * f[i, 1]
-        u[i, 0] += dt * v[i, 0]
-        u[i, 1] += dt * v[i, 1]
+        for c in range(2):
+            if driven_mask[i]:
+                vc = v_drive[c]
+            else:
+                vc = v[i, c] + h * f[i, c]
+            vc = vc if abs(vc) > v_tiny else 0.0
+            uc = u[i, c] + dt * vc
+            v[i, c] = vc
+            u[i, c] = uc if abs(uc) > u_tiny else 0.0
 
 
 @njit()
@@ -130,17 +138,38 @@ def run_steps(
     cenergy,
     cvirial,
     acc,
+    u_tiny,
+    v_tiny,
+    slot_power,
+    slot_energy,
 ):
     """Advance up to ``nsteps`` steps in place; returns (steps done, stop reason)."""
     h = 0.5 * dt / mass
     has_contact = cand.shape[0] > 0
     reason = STOP_DONE
     done = nsteps
-    kick_drift(u, v, f, h, dt, driven_mask, v_drive)
+    kick_drift(u, v, f, h, dt, driven_mask, v_drive, u_tiny, v_tiny)
     for step in range(nsteps):
         if step > 0:
-            kick_drift(u, v, f, 2.0 * h, dt, driven_mask, v_drive)
+            kick_drift(u, v, f, 2.0 * h, dt, driven_mask, v_drive, u_tiny, v_tiny)
         bond_forces(u, nbr, tri, intact, thr, uniform_thr, blocks, knks, dirs, f)
+        acc[ACC_FRICTION] += dt * slot_contacts(
+            u,
+            v,
+            nbr,
+            intact0,
+            intact,
+            dirs,
+            kn,
+            mu,
+            c_cap,
+            spacing,
+            f,
+            slot_power,
+            slot_energy,
+            cvirial,
+            False,
+        )
         if has_contact:
             contact_forces(
                 x0,
