@@ -132,7 +132,12 @@ def kernel_split(sim, scene: str, threads: int, step_s: float) -> dict:
         t["contact_forces"] = time_call(kc.contact_forces, *ca)
         t["max_drift2"] = time_call(kc.max_drift2, n.reference_m, u, sim.cand, sim.ref)
     h, mask, vd = 0.5 * sim.dt_s / n.mass_kg, sim._driven_mask, sim.load.v_drive
-    t["kick_drift"] = time_call(ki.kick_drift, u, v, f, 2 * h, sim.dt_s, mask, vd)
+    t["kick_drift"] = time_call(
+        ki.kick_drift, u, v, f, 2 * h, sim.dt_s, mask, vd, sim._u_tiny, sim._v_tiny
+    )
+    sa = (u, v, n.neighbour, n.intact0, intact, n.directions, n.contact_kn, c.friction)
+    sa += (sim._c_cap, n.spacing_m, f, np.zeros(n.n), np.zeros(n.n), np.zeros((1, 3)), False)
+    t["slot_contacts"] = time_call(kc.slot_contacts, *sa)
     # one fused kick-drift and one bond pass per step; the popcount runs every
     # contact.rebuild_after_steps steps
     per_step = sum(t.values()) - t.get("build_pairs", 0.0) - t["count_broken_slots"]

@@ -223,6 +223,13 @@ def run_directory(
                 if sim.step % sched.frame_every == 0 or sim.step == sched.total:
                     _write_frame(sim, frames, out, fields)
                     _checkpoint(sim, frames, out, wall)
+                    broken = row["broken_bonds"] if row else sim.broken_counts()[0]
+                    log.write(
+                        f"frame {frames.n_frames - 1}: step {sim.step}, t = "
+                        f"{sim.time_s * 1e9:.2f} ns, broken bonds {broken}, contact "
+                        f"candidates {len(sim.cand)}, wall {wall:.1f} s\n"
+                    )
+                    log.flush()
                 progress(
                     {
                         "step": sim.step,
