@@ -84,7 +84,9 @@ class Simulation:
         if not np.isfinite(xy).all():  # blown up: healthy() reports it after the chunk
             cand, xy = cand[:0], xy[:0]
         local = np.arange(len(cand), dtype=np.int64)
-        self.offsets, partners = kc.build_pairs(xy, local, self._cutoff, self.net.width_m)
+        self.offsets, partners = kc.build_pairs(
+            xy, local, self._cutoff, self.net.width_m, cand, self.net.neighbour
+        )
         self.cand, self.partners, self.ref = cand, cand[partners], xy
         self.power = np.zeros(len(cand))
         self.cenergy = np.zeros(len(cand))

@@ -123,9 +123,11 @@ def kernel_split(sim, scene: str, threads: int, step_s: float) -> dict:
     t["count_broken_slots"] = time_call(kb.count_broken_slots, n.intact0, intact)
     m = len(sim.cand)
     if m:
-        cutoff, xy = n.spacing_m * (1 + c.skin), n.reference_m + u
-        t["build_pairs"] = time_call(kc.build_pairs, xy, sim.cand, cutoff, n.width_m)
-        off, par = kc.build_pairs(xy, sim.cand, cutoff, n.width_m)
+        cutoff, xy = n.spacing_m * (1 + c.skin), n.reference_m[sim.cand] + u[sim.cand]
+        pa = (xy, np.arange(m), cutoff, n.width_m, sim.cand, n.neighbour)
+        t["build_pairs"] = time_call(kc.build_pairs, *pa)
+        off, par = kc.build_pairs(*pa)
+        par = sim.cand[par]
         ca = (n.reference_m, u, v, sim.cand, off, par, n.neighbour, intact, n.contact_kn)
         ca += (c.friction, n.mass_kg / (12 * sim.dt_s), n.spacing_m, n.width_m, f)
         ca += (np.zeros(m), np.zeros(m), np.zeros((m, 3)), False)

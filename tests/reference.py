@@ -69,8 +69,8 @@ def contact_ref(xy, v, pairs_of, nbr, intact, kn, mu, c_cap, spacing, width):
             r = xy[j] - xy[i]
             r[1] -= width * math.floor(r[1] / width + 0.5)
             dist = np.hypot(*r)
-            bonded = any(nbr[i, k] == j and (intact[i] >> k) & 1 for k in range(6))
-            if dist >= spacing or bonded:
+            neighbour = any(nbr[i, k] == j for k in range(6))  # slot_contacts' business
+            if dist >= spacing or neighbour:
                 continue
             nhat = r / dist
             fn = kn * (spacing - dist)
@@ -81,4 +81,28 @@ def contact_ref(xy, v, pairs_of, nbr, intact, kn, mu, c_cap, spacing, width):
             if vt > 0:
                 fi += min(mu * fn, c_cap * vt) * t / vt
         f[i] = fi
+    return f
+
+
+def slot_contacts_ref(u, v, nbr, intact0, intact, dirs, kn, mu, c_cap, spacing):
+    """Contact force on each particle from the partners of its broken bonds."""
+    n = len(u)
+    f = np.zeros((n, 2))
+    for i in range(n):
+        for k in range(6):
+            if not ((intact0[i] >> k) & 1) or (intact[i] >> k) & 1:
+                continue
+            j = nbr[i, k]
+            r = spacing * dirs[k] + u[j] - u[i]
+            dist = np.hypot(*r)
+            if dist >= spacing:
+                continue
+            nhat = r / dist
+            fn = kn * (spacing - dist)
+            f[i] -= fn * nhat
+            w = v[j] - v[i]
+            t = w - (w @ nhat) * nhat
+            vt = np.hypot(*t)
+            if vt > 0:
+                f[i] += min(mu * fn, c_cap * vt) * t / vt
     return f

@@ -110,7 +110,10 @@ def random_cloud(n=300, seed=3, width=20.0):
 def test_build_pairs_matches_brute_force(width):
     xy, _ = random_cloud(width=width)
     cand = np.arange(0, len(xy), 2, dtype=np.int64)
-    offsets, partners = build_pairs(xy, cand, 1.3, width)
+    ids = np.arange(len(xy), dtype=np.int64)
+    nbr = np.full((len(xy), 6), -1, np.int32)
+    nbr[cand[0], 0] = cand[1]  # a lattice neighbour is left out of the list
+    offsets, partners = build_pairs(xy, cand, 1.3, width, ids, nbr)
     for a, i in enumerate(cand):
         d = xy[cand] - xy[i]
         d[:, 1] -= width * np.floor(d[:, 1] / width + 0.5)
@@ -124,14 +127,14 @@ def test_contact_forces_match_reference():
     rng = np.random.default_rng(5)
     v = rng.normal(size=(n, 2))
     cand = np.arange(n, dtype=np.int64)
-    offsets, partners = build_pairs(xy, cand, 1.3, width)
     nbr = np.full((n, 6), -1, np.int32)
     intact = np.zeros(n, np.uint8)
-    # one bonded pair that is close: contact must skip it
-    i0 = 0
-    j0 = int(partners[offsets[0]]) if offsets[1] > offsets[0] else 1
-    nbr[i0, 0], intact[i0] = j0, 1
-    nbr[j0, 3], intact[j0] = i0, 8
+    # one lattice-neighbour pair that is close: the pair list leaves it to slot_contacts
+    near = np.argsort(np.hypot(*(xy - xy[0]).T))[1]
+    nbr[0, 0], intact[0] = near, 1
+    nbr[near, 3], intact[near] = 0, 8
+    offsets, partners = build_pairs(xy, cand, 1.3, width, cand, nbr)
+    assert near not in partners[offsets[0] : offsets[1]]
     f = np.zeros((n, 2))
     power, energy, vir = np.zeros(n), np.zeros(n), np.zeros((n, 3))
     kn, mu, cap = 2.0, 0.3, 0.5
@@ -167,7 +170,7 @@ def test_friction_never_exceeds_coulomb_and_never_reverses_slip():
     xy = np.array([[0.0, 0.0], [0.9, 0.0]])
     v = np.array([[0.0, 0.0], [0.0, 50.0]])
     cand = np.arange(2, dtype=np.int64)
-    offsets, partners = build_pairs(xy, cand, 1.3, 100.0)
+    offsets, partners = build_pairs(xy, cand, 1.3, 100.0, cand, np.full((2, 6), -1, np.int32))
     nbr, intact = np.full((2, 6), -1, np.int32), np.zeros(2, np.uint8)
     for cap, expected in ((1e9, 0.3 * 2.0 * 0.1), (1e-3, 1e-3 * 50.0)):
         f = np.zeros((2, 2))
@@ -220,3 +223,61 @@ def test_count_broken_bonds_matches_reference(net_and_sample):
         net.intact0, intact, net.neighbour, net.bond_id, sample.bond_class
     )
     assert total == len(ids) and gb == int(np.count_nonzero(sample.bond_class[ids]))
+
+
+def test_slot_contacts_match_reference(net_and_sample):
+    from reference import slot_contacts_ref
+
+    from lsmshock.kernels.contact import slot_contacts
+
+    net, _ = net_and_sample
+    rng = np.random.default_rng(7)
+    u = rng.normal(scale=0.05 * net.spacing_m, size=(net.n, 2))
+    v = rng.normal(size=(net.n, 2))
+    intact = net.intact0 & rng.integers(0, 64, net.n).astype(np.uint8)
+    kn, mu, cap = net.contact_kn, 0.3, 1e-3
+    f = np.zeros((net.n, 2))
+    power, energy = np.zeros(net.n), np.zeros(net.n)
+    total = slot_contacts(
+        u,
+        v,
+        net.neighbour,
+        net.intact0,
+        intact,
+        net.directions,
+        kn,
+        mu,
+        cap,
+        net.spacing_m,
+        f,
+        power,
+        energy,
+        np.zeros((1, 3)),
+        False,
+    )
+    ref = slot_contacts_ref(
+        u, v, net.neighbour, net.intact0, intact, net.directions, kn, mu, cap, net.spacing_m
+    )
+    assert np.abs(ref).max() > 0
+    assert np.allclose(f, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+    assert total == pytest.approx(power.sum()) and total > 0 and np.all(energy >= 0)
+
+
+def test_kick_drift_matches_reference_and_flushes_subnormal_tails():
+    from lsmshock.kernels.integrate import kick_drift
+
+    rng = np.random.default_rng(8)
+    u, v, f = (rng.normal(size=(50, 2)) for _ in range(3))
+    u[0, 0], v[0, 0], f[0, 0] = 1e-310, 0.0, 0.0  # a subnormal displacement tail
+    v[1, 1], f[1, 1] = 1e-300, 0.0  # a tiny velocity tail
+    mask = np.zeros(50, np.uint8)
+    mask[5] = 1
+    vd = np.array([3.0, -1.0])
+    u_ref, v_ref = u.copy(), v + 0.5 * f
+    v_ref[5] = vd
+    v_ref[np.abs(v_ref) <= 1e-20] = 0.0
+    u_ref = u_ref + 0.1 * v_ref
+    u_ref[np.abs(u_ref) <= 1e-30] = 0.0
+    kick_drift(u, v, f, 0.5, 0.1, mask, vd, 1e-30, 1e-20)
+    assert np.array_equal(v, v_ref) and np.array_equal(u, u_ref)
+    assert u[0, 0] == 0.0 and v[1, 1] == 0.0

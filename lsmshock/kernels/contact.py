@@ -25,11 +25,37 @@ from lsmshock.kernels import njit
 
 
 @njit()
-def build_pairs(xy, cand, cutoff, width):
-    """Pair list of candidates closer than ``cutoff`` (periodic y of period ``width``).
+def pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing):
+    """The contact law for one pair closer than l: force on i (px, py) for r = x_j − x_i
+    and w = v_j − v_i, with the friction power (W) and contact energy (J) of the pair."""
+    r = math.sqrt(rx * rx + ry * ry)
+    nx = rx / r
+    ny = ry / r
+    fn = kn * (spacing - r)
+    px = -fn * nx
+    py = -fn * ny
+    power = 0.0
+    if mu > 0.0:
+        wn = wx * nx + wy * ny
+        tx = wx - wn * nx
+        ty = wy - wn * ny
+        vt = math.sqrt(tx * tx + ty * ty)
+        if vt > 0.0:
+            ft = min(mu * fn, c_cap * vt) / vt
+            px += ft * tx
+            py += ft * ty
+            power = ft * vt * vt
+    return px, py, power, 0.5 * kn * (spacing - r) ** 2
+
+
+@njit()
+def build_pairs(xy, cand, cutoff, width, ids, nbr):
+    """Pair list of candidates closer than ``cutoff`` (periodic y of period ``width``),
+    leaving out lattice neighbours (``nbr[ids[i]]`` holds ``ids[j]``): their contact is
+    the slot table's (``slot_contacts``).
 
     Returns CSR arrays (offsets (c + 1,), partners (p,)) indexed by candidate position:
-    partners of ``cand[c]`` are ``partners[offsets[c]:offsets[c + 1]]`` (particle ids).
+    partners of ``cand[c]`` are ``partners[offsets[c]:offsets[c + 1]]`` (indices of ``xy``).
     """
     c = cand.shape[0]
     offsets = np.zeros(c + 1, np.int64)
@@ -81,7 +107,11 @@ def build_pairs(xy, cand, cutoff, width):
                     rx = xy[j, 0] - xy[i, 0]
                     ry = xy[j, 1] - xy[i, 1]
                     ry -= width * math.floor(ry / width + 0.5)
-                    if rx * rx + ry * ry < cut2:
+                    neighbour = False
+                    for k in range(6):
+                        if nbr[ids[i], k] == ids[j]:
+                            neighbour = True
+                    if rx * rx + ry * ry < cut2 and not neighbour:
                         if p == cap:
                             cap *= 2
                             grown = np.empty(cap, np.int64)
@@ -115,7 +145,8 @@ def contact_forces(
     virial,
     want_virial,
 ):
-    """Add contact forces to ``f`` for candidates; per candidate write the friction power
+    """Add contact forces to ``f`` for candidates (their pair lists hold no lattice
+    neighbours: those are ``slot_contacts``'); per candidate write the friction power
     dissipated (W, half of each pair) into ``power`` and the contact energy (J, half of
     ½ kn (l − r)² per pair) into ``energy``; with ``want_virial`` also Σ_j r_ij ⊗ f_ij as
     (xx, yy, xy) into ``virial`` (c, 3)."""
@@ -138,31 +169,11 @@ def contact_forces(
             r2 = rx * rx + ry * ry
             if r2 >= spacing * spacing or r2 == 0.0:
                 continue
-            neighbour = False  # bonded, or a broken bond's partner: slot_contacts has it
-            for k in range(6):
-                if nbr[i, k] == j:
-                    neighbour = True
-            if neighbour:
-                continue
-            r = math.sqrt(r2)
-            nx = rx / r
-            ny = ry / r
-            fn = kn * (spacing - r)
-            px = -fn * nx
-            py = -fn * ny
-            en += 0.25 * kn * (spacing - r) ** 2
-            if mu > 0.0:
-                wx = v[j, 0] - v[i, 0]
-                wy = v[j, 1] - v[i, 1]
-                wn = wx * nx + wy * ny
-                tx = wx - wn * nx
-                ty = wy - wn * ny
-                vt = math.sqrt(tx * tx + ty * ty)
-                if vt > 0.0:
-                    ft = min(mu * fn, c_cap * vt) / vt
-                    px += ft * tx
-                    py += ft * ty
-                    pw += 0.5 * ft * vt * vt
+            wx = v[j, 0] - v[i, 0]
+            wy = v[j, 1] - v[i, 1]
+            px, py, pp, pe = pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing)
+            pw += 0.5 * pp  # each pair is seen from both ends
+            en += 0.5 * pe
             fx += px
             fy += py
             if want_virial:
@@ -223,24 +234,11 @@ def slot_contacts(
                 ry = spacing * dirs[k, 1] + dy
                 r2 = rx * rx + ry * ry
                 if r2 < spacing * spacing and r2 > 0.0:
-                    r = math.sqrt(r2)
-                    nx = rx / r
-                    ny = ry / r
-                    fn = kn * (spacing - r)
-                    px = -fn * nx
-                    py = -fn * ny
-                    en += 0.25 * kn * (spacing - r) ** 2
                     wx = v[j, 0] - v[i, 0]
                     wy = v[j, 1] - v[i, 1]
-                    wn = wx * nx + wy * ny
-                    tx = wx - wn * nx
-                    ty = wy - wn * ny
-                    vt = math.sqrt(tx * tx + ty * ty)
-                    if mu > 0.0 and vt > 0.0:
-                        ft = min(mu * fn, c_cap * vt) / vt
-                        px += ft * tx
-                        py += ft * ty
-                        pw += 0.5 * ft * vt * vt
+                    px, py, pp, pe = pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing)
+                    pw += 0.5 * pp  # each pair is seen from both ends
+                    en += 0.5 * pe
                     fx += px
                     fy += py
                     if want_virial:
