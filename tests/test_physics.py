@@ -49,17 +49,24 @@ def front(x, v, level):
     return x[k - 1] + (level - v[k - 1]) * (x[k] - x[k - 1]) / (v[k] - v[k - 1])
 
 
+def front_speed(sim, component: int, steps: tuple[int, int]) -> tuple[float, float]:
+    """Speed of the half-amplitude point of v[:, component] between two times, and the
+    front's last position."""
+    fronts = []
+    for n in steps:
+        sim.advance(n)
+        x, vc = column_profile(sim, sim.v[:, component])
+        fronts.append((sim.time_s, front(x, vc, V_P / 2)))
+    (t1, x1), (t2, x2) = fronts
+    return (x2 - x1) / (t2 - t1), x2
+
+
 @pytest.mark.parametrize("plane", ["stress", "strain"])
 def test_elastic_piston_front_speed_and_hugoniot_stress(plane):
     sim, cfg = piston_sim(plane)
     c_l, _ = wave_speeds(cfg)
-    fronts = []
-    for steps in (600, 1200):
-        sim.advance(steps)
-        x, vx = column_profile(sim, sim.v[:, 0])
-        fronts.append((sim.time_s, front(x, vx, V_P / 2)))
-    (t1, x1), (t2, x2) = fronts
-    assert (x2 - x1) / (t2 - t1) == pytest.approx(c_l, rel=0.02)
+    speed, x2 = front_speed(sim, 0, (600, 1200))
+    assert speed == pytest.approx(c_l, rel=0.02)
     x, sxx = column_profile(sim, sim.stress()[:, 0])
     plateau = (x > 0.2 * x2) & (x < 0.7 * x2)
     rho = cfg.material.density_kg_m3
@@ -70,14 +77,9 @@ def test_shear_wave_speed():
     sim, cfg = piston_sim()
     sim.load = dataclasses.replace(sim.load, v_drive=np.array([0.0, V_P]))
     _, c_t = wave_speeds(cfg)
-    fronts = []
-    for steps in (900, 1800):
-        sim.advance(steps)
-        x, vy = column_profile(sim, sim.v[:, 1])
-        fronts.append((sim.time_s, front(x, vy, V_P / 2)))
-    (t1, x1), (t2, x2) = fronts
-    assert (x2 - x1) / (t2 - t1) == pytest.approx(c_t, rel=0.02)
-    g = cfg.material.density_kg_m3 * ((x2 - x1) / (t2 - t1)) ** 2
+    speed, _ = front_speed(sim, 1, (900, 1800))
+    assert speed == pytest.approx(c_t, rel=0.02)
+    g = cfg.material.density_kg_m3 * speed**2
     assert g == pytest.approx(cfg.material.shear_modulus_pa, rel=0.04)
 
 

@@ -248,38 +248,16 @@ def run_directory(
                         f"continue with --resume"
                     )
                     break
-    except Exception as exc:  # recorded, then re-raised for the CLI to report
-        _finish(
-            out,
-            base,
-            sim,
-            "failed",
-            f"{type(exc).__name__}: {exc}",
-            stepped,
-            stepping_s,
-            time.perf_counter() - t0,
-            wall_before,
-            frames,
-            tell,
+    except Exception as exc:  # recorded in run.json, then re-raised for the CLI to report
+        status, message = "failed", f"{type(exc).__name__}: {exc}"
+        raise
+    finally:
+        wall = time.perf_counter() - t0
+        summary = _finish(
+            out, base, sim, status, message, stepped, stepping_s, wall, wall_before, frames, tell
         )
         series.close()
         log.close()
-        raise
-    summary = _finish(
-        out,
-        base,
-        sim,
-        status,
-        message,
-        stepped,
-        stepping_s,
-        time.perf_counter() - t0,
-        wall_before,
-        frames,
-        tell,
-    )
-    series.close()
-    log.close()
     return RunResult(status, message, summary)
 
 
