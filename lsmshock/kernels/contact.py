@@ -48,7 +48,7 @@ def pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing):
     return px, py, power, 0.5 * kn * (spacing - r) ** 2
 
 
-@njit()
+@njit(parallel=True)
 def build_pairs(xy, cand, cutoff, width, ids, nbr):
     """Pair list of candidates closer than ``cutoff`` (periodic y of period ``width``),
     leaving out lattice neighbours (``nbr[ids[i]]`` holds ``ids[j]``): their contact is
@@ -56,6 +56,10 @@ def build_pairs(xy, cand, cutoff, width, ids, nbr):
 
     Returns CSR arrays (offsets (c + 1,), partners (p,)) indexed by candidate position:
     partners of ``cand[c]`` are ``partners[offsets[c]:offsets[c + 1]]`` (indices of ``xy``).
+    Cells of at least the cutoff, numbered row by row like the particles (memory order);
+    a counting sort bins the candidates, and the search runs in parallel into a table
+    as wide as the fullest 3 x 3 block of cells; the partner order depends only on the
+    cells, not on the thread count.
     """
     c = cand.shape[0]
     offsets = np.zeros(c + 1, np.int64)
@@ -72,56 +76,73 @@ def build_pairs(xy, cand, cutoff, width, ids, nbr):
     ny = max(1, min(int(width / cutoff), 4 * c + 16))
     cell_w = max((xmax - xmin) / nx, 1e-300)
     cell = np.empty(c, np.int64)
+    start = np.zeros(nx * ny + 1, np.int64)
     for a in range(c):
         i = cand[a]
         cx = min(int((xy[i, 0] - xmin) / cell_w), nx - 1)
         cy = int((xy[i, 1] % width) / width * ny) % ny
-        cell[a] = cx * ny + cy
-    order = np.argsort(cell, kind="mergesort")
-    start = np.zeros(nx * ny + 1, np.int64)
-    for a in range(c):
+        cell[a] = cy * nx + cx
         start[cell[a] + 1] += 1
     for q in range(nx * ny):
         start[q + 1] += start[q]
-    counts = np.zeros(c, np.int64)
-    cap = 16 * c
-    partners = np.empty(cap, np.int64)
-    p = 0
-    cut2 = cutoff * cutoff
+    order = np.empty(c, np.int64)  # counting sort: candidates of cell q at start[q]..
+    fill = start[:-1].copy()
     for a in range(c):
-        i = cand[a]
-        q = cell[a]
-        cx, cy = q // ny, q % ny
+        order[fill[cell[a]]] = a
+        fill[cell[a]] += 1
+    # a table as wide as the most candidates any 3 x 3 block of cells holds: no overflow
+    wide = 1
+    for a in range(c):
+        cx, cy = cell[a] % nx, cell[a] // nx
+        held = 0
+        for t in range(3 if ny >= 3 else ny):
+            qy = (cy + t - 1) % ny if ny >= 3 else t
+            for qx in range(max(cx - 1, 0), min(cx + 2, nx)):
+                held += start[qy * nx + qx + 1] - start[qy * nx + qx]
+        wide = max(wide, held)
+    table = np.empty((c, wide), np.int32)
+    count = np.zeros(c, np.int64)
+    for a in prange(c):
+        count[a] = _search(a, xy, cand, cell, start, order, nx, ny, cutoff, width, ids, nbr, table)
+    for a in range(c):
+        offsets[a + 1] = offsets[a] + count[a]
+    partners = np.empty(offsets[c], np.int64)
+    for a in prange(c):
+        partners[offsets[a] : offsets[a + 1]] = table[a, : count[a]]
+    return offsets, partners
+
+
+@njit()
+def _search(a, xy, cand, cell, start, order, nx, ny, cutoff, width, ids, nbr, table):
+    """Partners of candidate ``a`` into ``table[a]``; returns how many."""
+    i = cand[a]
+    cx, cy = cell[a] % nx, cell[a] // nx
+    cut2 = cutoff * cutoff
+    n = 0
+    for t in range(3 if ny >= 3 else ny):  # every cell row once, also when ny < 3
+        qy = (cy + t - 1) % ny if ny >= 3 else t
         for ddx in range(-1, 2):
             qx = cx + ddx
             if qx < 0 or qx >= nx:
                 continue
-            for t in range(3 if ny >= 3 else ny):  # every cell once, also when ny < 3
-                qy = (cy + t - 1) % ny if ny >= 3 else t
-                qq = qx * ny + qy
-                for s in range(start[qq], start[qq + 1]):
-                    b = order[s]
-                    j = cand[b]
-                    if j == i:
-                        continue
-                    rx = xy[j, 0] - xy[i, 0]
-                    ry = xy[j, 1] - xy[i, 1]
-                    ry -= width * math.floor(ry / width + 0.5)
-                    neighbour = False
-                    for k in range(6):
-                        if nbr[ids[i], k] == ids[j]:
-                            neighbour = True
-                    if rx * rx + ry * ry < cut2 and not neighbour:
-                        if p == cap:
-                            cap *= 2
-                            grown = np.empty(cap, np.int64)
-                            grown[:p] = partners[:p]
-                            partners = grown
-                        partners[p] = j
-                        p += 1
-                        counts[a] += 1
-        offsets[a + 1] = p
-    return offsets, partners[:p]
+            qq = qy * nx + qx
+            for s in range(start[qq], start[qq + 1]):
+                j = cand[order[s]]
+                if j == i:
+                    continue
+                rx = xy[j, 0] - xy[i, 0]
+                ry = xy[j, 1] - xy[i, 1]
+                ry -= width * math.floor(ry / width + 0.5)
+                if rx * rx + ry * ry >= cut2:
+                    continue
+                neighbour = False
+                for k in range(6):
+                    if nbr[ids[i], k] == ids[j]:
+                        neighbour = True
+                if not neighbour:
+                    table[a, n] = j
+                    n += 1
+    return n
 
 
 @njit(parallel=True)
