@@ -97,7 +97,6 @@ def test_network_forces_equal_global_fe(plane):
     f_fe = -(K @ u.ravel()).reshape(-1, 2)
     f = forces(net, u)
     assert np.allclose(f, f_fe, rtol=0, atol=1e-9 * np.abs(f_fe).max())
-    assert net.n_dropped_bonds == 0 or np.any(np.diag(K) == 0) is not None
 
 
 def test_forces_are_minus_the_energy_gradient():
