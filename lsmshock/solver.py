@@ -25,7 +25,6 @@ from lsmshock.kernels import integrate as ki
 from lsmshock.loading import build_loading
 from lsmshock.network import build_network
 from lsmshock.sample import Sample
-from lsmshock.sample.lattice import REGION_PISTON
 
 
 class TimeStepTooLarge(ValueError):
@@ -263,7 +262,7 @@ class Simulation:
 
     def impactor_force_x(self) -> float:
         """x force the sample exerts on the piston or flyer (N)."""
-        if self.sample.region[self.load.impactor[:1]].tolist() == [REGION_PISTON]:
+        if len(self.load.driven):  # a piston: the kernel already summed it
             return float(self.acc[ki.ACC_DRIVE_FX])
         return float(np.sum(self.f[self.load.impactor, 0]))
 
