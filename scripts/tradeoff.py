@@ -20,7 +20,7 @@ difference from the reference in the precursor and deformation-wave speeds, the 
 Hugoniot stress, the shielded length and the mean damage (None where either run has no
 value). Writes ``tradeoff.csv`` and ``tradeoff.png`` (error against cost) into ``--out``.
 
-    python scripts/tradeoff.py                         # 0.1 mm wide, 400 ns: ~1 h here
+    python scripts/tradeoff.py                         # 0.12 mm wide, 300 ns: ~1 h here
     python scripts/tradeoff.py --quick                 # the small scene: ~1 min
     python scripts/tradeoff.py --only reference dt_0.9 # some variants
 """
@@ -72,12 +72,21 @@ def base_sets(args) -> tuple[list[str], float]:
     else:
         config, length = ROOT / "configs" / "pzt_9p3.toml", 1.6e-3
         sets = [f"lattice.width_m={args.width:g}", f"run.duration_s={args.duration:g}"]
-        sets += [f"loading.flyer_thickness_m={args.flyer:g}", "voids.tolerance=0.004"]
+        sets += [f"loading.flyer_thickness_m={args.flyer:g}", "voids.tolerance=0.006"]
     # a trap the wave cannot cross and come back from inside the run
     trap = max(0.0, (c_l * args.duration - length) / 2) + 20e-6
     sets += [f"loading.trap_length_m={trap:.4g}", 'loading.right_boundary="free"']
     sets += [f"output.frame_interval_s={args.frame:g}", "analysis.ovito=false"]
     return [str(config), *[s for x in sets for s in ("--set", x)]], trap
+
+
+def warm_up(base: list[str], out: Path, threads: int) -> None:
+    """One untimed run of a few steps, so that no variant's wall time holds Numba's compile.
+
+    (The kernels are cached on disk under NUMBA_CACHE_DIR; every variant shares their types.)
+    """
+    cmd = ["lsmshock", "run", *base, "--set", "run.duration_s=2e-10", "--out", str(out / "_warm_up")]
+    subprocess.run([*cmd, "--overwrite", "--threads", str(threads)], check=True, capture_output=True)
 
 
 def run_variant(name: str, sets: list[str], base: list[str], out: Path, threads: int) -> dict:
@@ -92,6 +101,7 @@ def run_variant(name: str, sets: list[str], base: list[str], out: Path, threads:
     )
     wall = time.perf_counter() - t0
     if res.returncode != 0:
+        print(res.stderr[-2000:], file=sys.stderr)
         return {"variant": name, "status": f"run failed ({res.returncode})", "wall_s": wall}
     subprocess.run(["lsmshock", "analyze", str(d), "--no-figures"], check=True, capture_output=True)
     info = json.loads((d / "run.json").read_text())
@@ -106,6 +116,7 @@ def run_variant(name: str, sets: list[str], base: list[str], out: Path, threads:
         "wall_s": info["wall_s"],
         "bond_updates": info["bonds"] * info["steps_total"],
         "peak_memory_gib": int(peak_kb) / 2**20,
+        "loadavg_1min": os.getloadavg()[0],  # a busy machine inflates wall_s
     }
     for key, (where, k) in METRICS.items():
         row[key] = (summary["waves"] if where == "waves" else summary).get(k)
@@ -136,8 +147,8 @@ def errors(table: pd.DataFrame) -> pd.DataFrame:
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--quick", action="store_true", help="the small scene (configs/small.toml)")
-    p.add_argument("--width", type=float, default=1e-4, help="sample width (m)")
-    p.add_argument("--duration", type=float, default=4e-7, help="simulated time (s)")
+    p.add_argument("--width", type=float, default=1.2e-4, help="sample width (m)")
+    p.add_argument("--duration", type=float, default=3e-7, help="simulated time (s)")
     p.add_argument("--flyer", type=float, default=5e-4, help="flyer thickness (m)")
     p.add_argument("--frame", type=float, default=1e-8, help="reference frame interval (s)")
     p.add_argument("--threads", type=int, default=os.cpu_count() or 1)
@@ -152,6 +163,7 @@ def main() -> int:
     todo = variants(args.frame)
     if args.only:
         todo = {k: v for k, v in todo.items() if k in args.only or k == "reference"}
+    warm_up(base, args.out, args.threads)
     rows = []
     for name, sets in todo.items():
         print(f"== {name}: {' '.join(sets) or '(reference)'}", file=sys.stderr, flush=True)

@@ -301,3 +301,24 @@ def test_a_loaded_rear_face_is_not_a_front():
     late = times > L / 7000.0 + 20e-9
     assert np.isnan(table["precursor_x_m"][late]).all()
     assert summary["precursor_speed_m_s"] == pytest.approx(7000.0, rel=0.01)
+
+
+def test_hel_window_does_not_depend_on_a_distant_deformation_wave():
+    # a 1.5 GPa precursor followed by a slow ramp; in frames 3-5 a deformation step stands
+    # 200 µm behind it (further than the Hugoniot window): each frame's HEL is the same
+    # window behind the precursor, so the summary HEL stays that of the frames without it.
+    def ramp_frame(t, xd=None):
+        xp = 7000 * t
+        s = 1.5e9 * smooth_step(X, xp, 2e-6) + 0.5e9 * np.clip((xp - 20e-6 - X) / 300e-6, 0, 1)
+        if xd is not None:
+            s = s + 2e9 * smooth_step(X, xd, 2e-6)
+        return find_steps(t, X, -s * release(X, xp - 600e-6), np.zeros_like(X))
+
+    plain = [ramp_frame(t) for t in T[:8]]
+    mixed = [ramp_frame(t, 7000 * t - 200e-6 if 3 <= k <= 5 else None) for k, t in enumerate(T[:8])]
+    a, b = track_fronts(plain), track_fronts(mixed)
+    assert np.isfinite(b["deformation_x_m"][3:6]).all()  # the step is found there
+    np.testing.assert_allclose(b["precursor_stress_pa"], a["precursor_stress_pa"], rtol=1e-9)
+    for table in (a, b):
+        s = summarise_fronts(table, sample_length_m=L)
+        assert s["hel_pa"] == pytest.approx(np.median(a["precursor_stress_pa"]), rel=1e-9)

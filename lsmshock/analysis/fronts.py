@@ -29,14 +29,16 @@ The shock runs along +x; s(x) = −σxx(x) ≥ 0 is the compressive stress (Pa) 
    - tracking: a deformation wave is kept only within a track of ≥ ``min_track_frames``
      consecutive frames in which it moves forward (Δx ≥ −h) and no faster than the
      precursor (Δx ≤ Δx_p + h): noisy porous profiles throw up lone, random steps.
-   - HEL (``precursor_stress_pa``): median s over the plateau [x_d + h, x_p − h] between
-     the fronts, or over [x_p − h − w, x_p − h] without a deformation wave.
+   - HEL (``precursor_stress_pa``): median s over [x_p − h − w, x_p − h] behind the
+     precursor, cut to the plateau [x_d + h, x_p − h] where a deformation wave is closer:
+     one window whether or not a deformation wave is found (behind a precursor that a
+     ramp follows, a window that depended on a detection flipped the HEL between runs).
    - Hugoniot stress and vx: medians of s and of vx over [x_d − h − w, x_d − h].
 3. ``summarise_fronts``. Speeds are least-squares slopes of x(t) over the frames where a
    front is found inside the sample (x < L − ``rear_margin_m``), at least
    ``min_fit_frames``; gross misidentifications are dropped first (residual from a
    Theil–Sen line above max(``outlier_m``, 3 · 1.4826 · MAD)). HEL: median over the frames
-   with both fronts (else those with the precursor inside the sample); Hugoniot values:
+   with the precursor inside the sample; Hugoniot values:
    medians over the frames with a deformation wave. The deformation wave has vanished
    when it was found in ≥ 2 frames and in none after its last one: the vanish time is that
    of the next frame, the vanish position its last position; a wave whose next expected
@@ -215,7 +217,10 @@ def track_fronts(
     for k, f in enumerate(frames):
         h = f.window_m
         if np.isfinite(xp[k]):
-            a, b = (xd[k] + h, xp[k] - h) if np.isfinite(xd[k]) else (xp[k] - h - w, xp[k] - h)
+            a = xp[k] - h - w
+            if np.isfinite(xd[k]):  # a deformation wave closer than w: its plateau only
+                a = max(a, xd[k] + h)
+            b = xp[k] - h
             table["precursor_stress_pa"][k] = f.median(a, b)
         if np.isfinite(xd[k]):
             hug = f.median(xd[k] - h - w, xd[k] - h)
@@ -265,8 +270,7 @@ def summarise_fronts(
         out[f"{name}_speed_m_s"], out[f"{name}_intercept_m"] = v, x0
         out[f"{name}_fit_frames"], out[f"{name}_frames"] = n, int(np.isfinite(x).sum())
     xp, xd = table["precursor_x_m"], table["deformation_x_m"]
-    both = np.isfinite(xp) & np.isfinite(xd)
-    hel_rows = both if both.any() else np.isfinite(xp) & (xp < x_rear)
+    hel_rows = np.isfinite(xp) & (xp < x_rear)
     out["hel_pa"] = _median_or_none(table["precursor_stress_pa"][hel_rows])
     out["hugoniot_stress_pa"] = _median_or_none(table["hugoniot_stress_pa"])
     hug = table["hugoniot_stress_pa"][np.isfinite(table["hugoniot_stress_pa"])]

@@ -1,8 +1,8 @@
 """Figures: the only package that imports matplotlib; data in, Figure out (`save` writes).
 
 `sample` draws a built sample; `analysis` (line figures) and `maps` (images) draw what
-`lsmshock analyze` computes. The non-interactive Agg backend is chosen here, once, before
-any submodule imports pyplot.
+`lsmshock analyze` computes; `bench` draws the benchmarks' records. The non-interactive
+Agg backend is chosen here, once, before any submodule imports pyplot.
 """
 
 import matplotlib
@@ -21,6 +21,7 @@ from lsmshock.plots.analysis import (  # noqa: E402
     tradeoff_figure,
 )
 from lsmshock.plots.base import close, save  # noqa: E402
+from lsmshock.plots.bench import scaling_figure  # noqa: E402
 from lsmshock.plots.maps import (  # noqa: E402
     damage_maps_figure,
     fragments_removed_figure,
@@ -46,6 +47,7 @@ __all__ = [
     "relative_velocity_figure",
     "sample_figure",
     "save",
+    "scaling_figure",
     "tradeoff_figure",
     "validation_figure",
 ]

@@ -1,0 +1,68 @@
+"""scripts/bench_scaling.py: its damage knob breaks bonds as the kernel does, and its records
+draw (the timings themselves are the script's job)."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from lsmshock import plots
+from lsmshock.solver import Simulation
+
+SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "bench_scaling.py"
+spec = importlib.util.spec_from_file_location("bench_scaling", SCRIPT)
+bench_scaling = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(bench_scaling)
+
+
+@pytest.fixture(scope="module")
+def dense_sim():
+    sample, cfg = bench_scaling.dense(3e3)
+    return sample, cfg
+
+
+def test_broken_bonds_clear_both_slots_and_meet_the_fraction(dense_sim):
+    sample, cfg = dense_sim
+    sim = Simulation(sample, cfg)
+    before = sim.broken_counts()[0]
+    broken = bench_scaling.break_bonds(sim, 0.1, seed=1)
+    assert sim.broken_counts()[0] - before == broken
+    assert broken == pytest.approx(0.1 * sim.net.n_bonds, rel=0.1)
+    nbr, bits = sim.net.neighbour, sim.intact
+    for i, k in zip(*np.nonzero(nbr >= 0), strict=True):  # a bond is intact at both ends or none
+        j = nbr[i, k]
+        assert bool(bits[i] >> k & 1) == bool(bits[j] >> ((k + 3) % 6) & 1)
+    sim.advance(5)
+    assert len(sim.cand) > 0.3 * sim.net.n  # most particles now miss a bond: candidates
+
+
+def test_scaling_figure_draws_all_three_parts_and_survives_missing_ones(tmp_path):
+    rows = [{"part": "particles", "n_particles": n, "s_per_step": 1e-8 * n} for n in (1e4, 1e5)]
+    rows += [
+        {
+            "part": "steps",
+            "n_particles": 1e5,
+            "steps": s,
+            "wall_s": 0.01 + 1e-3 * s,
+            "fit_s_per_step": 1e-3,
+            "fit_intercept_s": 0.01,
+        }
+        for s in (50, 100)
+    ]
+    rows += [
+        {
+            "part": "damage",
+            "n_particles": 1e5,
+            "damaged_fraction": f,
+            "s_per_step": 1e-3 + f,
+            "contact_candidates": 1e5 * f,
+        }
+        for f in (0, 0.1)
+    ]
+    assert plots.save(plots.scaling_figure(pd.DataFrame(rows)), tmp_path / "a.png").stat().st_size
+    only = pd.DataFrame(rows[:2])
+    assert plots.save(plots.scaling_figure(only), tmp_path / "b.png").stat().st_size
