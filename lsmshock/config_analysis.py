@@ -75,8 +75,9 @@ class Analysis:
         le=1,
     )
     shield_damage_level: float = key(
-        0.2,
-        "with too few voids: the same split on the mean damage per segment, at this level",
+        0.05,
+        "with too few voids: the same split on the mean damage per segment, at this level"
+        " (almost intact: under 5 % of the bonds broken)",
         gt=0,
         le=1,
     )

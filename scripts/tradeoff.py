@@ -12,7 +12,11 @@ enough that nothing comes back inside the run (MODEL.md §6), friction 0.3, fram
 - dt safety 0.5 and 0.9 of the bound;
 - an absorbing right end instead of the trap;
 - friction off;
-- frames twice as far apart (the front fits see fewer points).
+- frames twice as far apart (the front fits see fewer points): the physics is the same,
+  only the chunks differ, so its differences are the floor of what a change can show.
+
+Two rows combine knobs: ``quick_look`` and ``production``, the README's recommended
+settings below the reference.
 
 (One state precision is offered, float64, so there is no precision knob.) Cost: wall
 seconds, bond-updates (bonds x steps) and peak memory of the run. Error: relative
@@ -63,6 +67,22 @@ def variants(frame_s: float) -> dict[str, list[str]]:
     }
 
 
+def recommended(frame_s: float) -> dict[str, list[str]]:
+    """The README's settings short of the reference, measured as the variants are (several
+    knobs each): a quick look (2 µm lattice, dt 0.9 x the bound, absorbing end, frames half
+    as often) and production (1 µm, dt 0.9 x the bound, absorbing end)."""
+    cheap_end = ["loading.trap_length_m=0", 'loading.right_boundary="absorbing"']
+    return {
+        "quick_look": [
+            "lattice.spacing_m=2e-6",
+            "run.dt_safety=0.9",
+            *cheap_end,
+            f"output.frame_interval_s={2 * frame_s:g}",
+        ],
+        "production": ["run.dt_safety=0.9", *cheap_end],
+    }
+
+
 def base_sets(args) -> tuple[list[str], float]:
     """The config and --set arguments shared by every variant, and the trap length."""
     c_l = 7220.0  # MODEL.md §9, plane stress
@@ -85,8 +105,17 @@ def warm_up(base: list[str], out: Path, threads: int) -> None:
 
     (The kernels are cached on disk under NUMBA_CACHE_DIR; every variant shares their types.)
     """
-    cmd = ["lsmshock", "run", *base, "--set", "run.duration_s=2e-10", "--out", str(out / "_warm_up")]
-    subprocess.run([*cmd, "--overwrite", "--threads", str(threads)], check=True, capture_output=True)
+    cmd = [
+        "lsmshock",
+        "run",
+        *base,
+        "--set",
+        "run.duration_s=2e-10",
+        "--out",
+        str(out / "_warm_up"),
+    ]
+    cmd += ["--overwrite", "--threads", str(threads)]
+    subprocess.run(cmd, check=True, capture_output=True)
 
 
 def run_variant(name: str, sets: list[str], base: list[str], out: Path, threads: int) -> dict:
@@ -160,7 +189,7 @@ def main() -> int:
         args.frame = min(args.frame, 5e-9)
     base, trap = base_sets(args)
     args.out.mkdir(parents=True, exist_ok=True)
-    todo = variants(args.frame)
+    todo = variants(args.frame) | recommended(args.frame)
     if args.only:
         todo = {k: v for k, v in todo.items() if k in args.only or k == "reference"}
     warm_up(base, args.out, args.threads)
