@@ -1,27 +1,33 @@
 """Scaling of a step's cost: against particle count, against step count, and the contact
 cost against the damaged fraction.
 
-Three measurements, each on a fresh ``Simulation`` after an untimed warm-up advance (which
-compiles), best of ``--repeat`` timed ``sim.advance`` calls, ``--threads`` Numba threads:
+Every timing is the best of ``--repeat`` rounds of ``sim.advance`` after an untimed
+warm-up advance (which compiles), on ``--threads`` Numba threads; within a part all the
+simulations are built first and each round visits them in turn, so a busy spell of this
+shared machine hits them alike.
 
 1. **Particles** (``--sizes``, default 1e4 ... 2e6): the dense piston lattice of
    scripts/bench_solver.py (one crystal, 10 m/s, elastic, so no contact work), ``--steps``
    steps. Reported: s per step, ns per bond-update, and that cost over the cost at the
-   smallest size (``ns_per_bond_update / first``; 1 is perfectly linear in n). Peak RSS
-   (the process's high-water mark, sizes ascending) is recorded after each size.
+   smallest size (``relative_to_smallest``; 1 is linear in n), and the peak RSS with
+   every size held at once.
 2. **Steps** (``--steps-series``, at ``--steps-n`` particles): wall time of one advance of
    S steps; a least-squares line wall = a + b S, its intercept a (per-advance overhead:
    pair list, Python) and the largest relative residual (0 is perfectly linear in S).
-3. **Damage** (``--damage``, fractions of the bonds, at ``--steps-n`` particles): random
-   bonds of the dense lattice broken before the run (both slots cleared, as the kernel
-   breaks them), so the particles that miss a bond, the contact candidates, grow with the
-   fraction. Reported: candidates, pair-list length, s per step and its excess over the
-   undamaged lattice, which is the cost of contact (search, pair forces, rebuilds).
+3. **Random damage** (``--damage``, fractions of the bonds, at ``--steps-n`` particles):
+   random bonds of the dense lattice broken before the run (both slots cleared, as the
+   kernel breaks them), so the particles that miss a bond, the contact candidates, grow
+   with the fraction. At rest no non-neighbour comes within reach, so this is the cost
+   of the candidates' bookkeeping and of the broken bonds' contacts, not of pair contacts.
+4. **Run states** (``--states RUN_DIR ...``): each run's checkpoint (a real damaged state:
+   comminuted, moving fragments) against the same scene at t = 0, ``--state-steps`` steps:
+   the excess per bond-update is what the damage costs.
 
 Writes one JSON line per record to stdout, ``--csv`` (one row per record) and ``--png``
 (three panels: plots.scaling_figure).
 
-    python scripts/bench_scaling.py --csv runs/bench/scaling.csv --png runs/bench/scaling.png
+    python scripts/bench_scaling.py --states runs/cal2/p0.005 runs/cal2/p0.12 \
+        --csv runs/bench/scaling.csv --png runs/bench/scaling.png
     python scripts/bench_scaling.py --quick      # a smoke test, seconds
 """
 
@@ -39,6 +45,9 @@ import numba
 import numpy as np
 import pandas as pd
 
+from lsmshock.config import load_config
+from lsmshock.io.checkpoint import load_checkpoint
+from lsmshock.io.sample_h5 import read_sample
 from lsmshock.sample.build import build_sample
 from lsmshock.solver import Simulation
 
@@ -59,13 +68,15 @@ def emit(rec: dict) -> None:
     print(json.dumps(rec), flush=True)
 
 
-def timed_advance(sim: Simulation, steps: int, repeat: int) -> float:
-    """Best wall time (s) of ``repeat`` advances of ``steps`` steps."""
-    best = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        sim.advance(steps)
-        best = min(best, time.perf_counter() - t0)
+def best_of_rounds(sims: list[Simulation], steps: list[int], rounds: int) -> list[float]:
+    """Best wall time (s) of ``sim.advance(steps[k])`` for each sim, over ``rounds``
+    rounds that visit every sim in turn (so a busy spell of the machine hits all alike)."""
+    best = [float("inf")] * len(sims)
+    for _ in range(rounds):
+        for k, (sim, n) in enumerate(zip(sims, steps, strict=True)):
+            t0 = time.perf_counter()
+            sim.advance(n)
+            best[k] = min(best[k], time.perf_counter() - t0)
     return best
 
 
@@ -90,22 +101,27 @@ def dense(n: float):
 
 
 def by_particles(args) -> None:
-    first = None
+    sims = []
     for n in sorted(args.sizes):
         log(f"particles ~ {n:.0e}: building ...")
         sample, cfg = dense(n)
-        sim = Simulation(sample, cfg)
-        sim.advance(args.warmup)
-        wall = timed_advance(sim, args.steps, args.repeat)
+        sims.append(Simulation(sample, cfg))
+        sims[-1].advance(args.warmup)
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024**2  # all sizes held
+    walls = best_of_rounds(sims, [args.steps] * len(sims), args.repeat)
+    first = None
+    for sim, wall in zip(sims, walls, strict=True):
         per_update = wall / (sim.net.n_bonds * args.steps) * 1e9
         first = first or per_update
         rec = {"part": "particles", "n_particles": sim.net.n, "n_bonds": sim.net.n_bonds}
         rec |= {"steps": args.steps, "threads": args.threads, "s_per_step": wall / args.steps}
         rec |= {"ns_per_bond_update": per_update, "relative_to_smallest": per_update / first}
-        rec["peak_rss_gib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024**2
-        log(f"  {wall / args.steps * 1e3:.3f} ms/step, {per_update:.3f} ns/bond-update")
+        rec["peak_rss_gib_all_sizes"] = peak
+        log(
+            f"  {sim.net.n:>9,}: {wall / args.steps * 1e3:.3f} ms/step, "
+            f"{per_update:.3f} ns/bond-update"
+        )
         emit(rec)
-        del sim, sample
 
 
 def by_steps(args) -> None:
@@ -113,7 +129,7 @@ def by_steps(args) -> None:
     sim = Simulation(sample, cfg)
     sim.advance(args.warmup)
     series = sorted(args.steps_series)
-    walls = [timed_advance(sim, s, args.repeat) for s in series]
+    walls = best_of_rounds([sim] * len(series), series, args.repeat)
     b, a = np.polyfit(series, walls, 1)
     resid = max(abs(w - (a + b * s)) / w for s, w in zip(series, walls, strict=True))
     for s, w in zip(series, walls, strict=True):
@@ -132,16 +148,21 @@ def by_steps(args) -> None:
 
 
 def by_damage(args) -> None:
+    """Random broken bonds: the candidates' bookkeeping and the broken-bond (slot)
+    contacts; at rest no non-neighbour is within reach, so the pair list stays empty."""
     sample, cfg = dense(args.steps_n)
-    base = None
-    for frac in sorted(args.damage):
-        sim = Simulation(sample, cfg)
-        broken = break_bonds(sim, frac)
-        sim.advance(args.warmup)  # rebuilds the pair list for the broken bonds
-        wall = timed_advance(sim, args.steps, args.repeat) / args.steps
-        base = wall if base is None else base
+    fracs = sorted(args.damage)
+    sims, broken = [], []
+    for frac in fracs:
+        sims.append(Simulation(sample, cfg))
+        broken.append(break_bonds(sims[-1], frac))
+        sims[-1].advance(args.warmup)  # rebuilds the pair list for the broken bonds
+    walls = best_of_rounds(sims, [args.steps] * len(sims), args.repeat)
+    base = walls[0] / args.steps
+    for frac, sim, nb, wall in zip(fracs, sims, broken, walls, strict=True):
+        wall /= args.steps
         rec = {"part": "damage", "n_particles": sim.net.n, "damaged_fraction": frac}
-        rec |= {"broken_bonds": broken, "contact_candidates": len(sim.cand)}
+        rec |= {"broken_bonds": nb, "contact_candidates": len(sim.cand)}
         rec |= {"pairs": len(sim.partners), "s_per_step": wall, "threads": args.threads}
         rec |= {"contact_s_per_step": wall - base, "relative_to_undamaged": wall / base}
         rec["healthy"] = sim.healthy()[0]
@@ -149,15 +170,45 @@ def by_damage(args) -> None:
         emit(rec)
 
 
+def by_states(args) -> None:
+    """Damaged states of real runs (each run directory's checkpoint) against the same
+    scene at t = 0: the excess per bond-update is what the damage costs (contacts of
+    broken bonds, pair contacts of displaced fragments, pair-list rebuilds)."""
+    for run_dir in args.states:
+        sample = read_sample(run_dir / "sample.h5")
+        cfg = load_config(run_dir / "config.toml")
+        state, _ = load_checkpoint(run_dir / "checkpoint.npz")
+        fresh, damaged = Simulation(sample, cfg), Simulation(sample, cfg)
+        damaged.load_state(state)
+        for sim in (fresh, damaged):
+            sim.advance(args.warmup)
+        walls = best_of_rounds([fresh, damaged], [args.state_steps] * 2, args.repeat)
+        per = [w / (sim.net.n_bonds * args.state_steps) * 1e9 for w in walls]
+        broken = damaged.broken_counts()[0]
+        rec = {"part": "states", "run": str(run_dir), "n_particles": damaged.net.n}
+        rec |= {"broken_fraction": broken / damaged.net.n_bonds, "time_s": damaged.time_s}
+        rec |= {"contact_candidates": len(damaged.cand), "pairs": len(damaged.partners)}
+        rec |= {"ns_per_bond_update_fresh": per[0], "ns_per_bond_update": per[1]}
+        rec |= {"relative_to_fresh": per[1] / per[0], "threads": args.threads}
+        log(
+            f"  {run_dir}: broken {broken / damaged.net.n_bonds:.1%}, "
+            f"{per[1]:.2f} against {per[0]:.2f} ns/bond-update"
+        )
+        emit(rec)
+        del fresh, damaged
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=float, nargs="+", default=[1e4, 3e4, 1e5, 3e5, 1e6, 2e6])
     ap.add_argument("--steps", type=int, default=200, help="timed steps per advance")
-    ap.add_argument("--steps-n", type=float, default=1e5, help="particles, parts 2 and 3")
-    ap.add_argument("--steps-series", type=int, nargs="+", default=[50, 100, 200, 400, 800])
+    ap.add_argument("--steps-n", type=float, default=3e5, help="particles, parts 2 and 3")
+    ap.add_argument("--steps-series", type=int, nargs="+", default=[100, 200, 400, 800, 1600])
     ap.add_argument("--damage", type=float, nargs="+", default=[0, 0.001, 0.01, 0.03, 0.1, 0.3])
+    ap.add_argument("--states", type=Path, nargs="*", default=[], help="run dirs (part 4)")
+    ap.add_argument("--state-steps", type=int, default=100, help="timed steps, part 4")
     ap.add_argument("--warmup", type=int, default=20, help="untimed steps first")
-    ap.add_argument("--repeat", type=int, default=3, help="timed advances, best taken")
+    ap.add_argument("--repeat", type=int, default=3, help="rounds of timed advances, best taken")
     ap.add_argument("--threads", type=int, default=numba.config.NUMBA_NUM_THREADS)
     ap.add_argument("--quick", action="store_true", help="smoke test: tiny sizes, few steps")
     ap.add_argument("--csv", type=Path)
@@ -173,6 +224,7 @@ def main(argv: list[str] | None = None) -> int:
     by_particles(args)
     by_steps(args)
     by_damage(args)
+    by_states(args)
     table = pd.DataFrame(RECORDS)
     if args.csv:
         args.csv.parent.mkdir(parents=True, exist_ok=True)

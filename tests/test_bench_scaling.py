@@ -59,7 +59,7 @@ def test_scaling_figure_draws_all_three_parts_and_survives_missing_ones(tmp_path
             "n_particles": 1e5,
             "damaged_fraction": f,
             "s_per_step": 1e-3 + f,
-            "contact_candidates": 1e5 * f,
+            "relative_to_undamaged": 1 + f,
         }
         for f in (0, 0.1)
     ]

@@ -13,8 +13,9 @@ from lsmshock.plots.base import column, has_rows, note
 def scaling_figure(table) -> Figure:
     """Three panels from bench_scaling's records (column ``part`` selects them):
     s per step against particles (log-log, with the line through the smallest size at
-    slope 1, i.e. linear cost), wall time against steps (with the fitted line), and s per
-    step against the fraction of bonds broken (contact candidates on a second axis)."""
+    slope 1, i.e. linear cost), wall time against steps (with the fitted line), and the
+    cost per bond-update relative to the undamaged lattice against the fraction of bonds
+    broken (random breaks at rest, and checkpoints of real runs)."""
     fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(14, 4.2), layout="constrained")
     parts = table["part"] if has_rows(table, "part") else None
 
@@ -50,23 +51,30 @@ def scaling_figure(table) -> Figure:
         note(a2, "no data")
     a2.grid(alpha=0.3)
 
-    d = rows("damage")
-    a3.set_title("contact cost against damage", fontsize=10)
+    d, runs = rows("damage"), rows("states")
+    a3.set_title("cost against damage", fontsize=10)
     a3.set_xlabel("fraction of bonds broken")
-    a3.set_ylabel("s per step")
-    if has_rows(d, "damaged_fraction", "s_per_step", "contact_candidates"):
-        frac, s = column(d, "damaged_fraction"), column(d, "s_per_step")
-        a3.plot(frac, s, "o-", color="C0", label="s per step")
-        twin = a3.twinx()
-        twin.plot(
-            frac,
-            column(d, "contact_candidates") / column(d, "n_particles"),
-            "s--",
-            color="C1",
-            label="candidates / particles",
+    a3.set_ylabel("cost per bond-update / undamaged")
+    drew = False
+    if has_rows(d, "damaged_fraction", "relative_to_undamaged"):
+        a3.plot(
+            column(d, "damaged_fraction"),
+            column(d, "relative_to_undamaged"),
+            "o-",
+            label="random breaks, at rest",
         )
-        twin.set_ylabel("contact candidates / particles", color="C1")
-        a3.legend(loc="upper left", fontsize=8)
+        drew = True
+    if has_rows(runs, "broken_fraction", "relative_to_fresh"):
+        a3.plot(
+            column(runs, "broken_fraction"),
+            column(runs, "relative_to_fresh"),
+            "s",
+            label="run checkpoints",
+        )
+        drew = True
+    if drew:
+        a3.axhline(1.0, color="0.5", lw=0.8)
+        a3.legend(fontsize=8)
     else:
         note(a3, "no data")
     a3.grid(alpha=0.3)
