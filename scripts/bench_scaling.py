@@ -17,11 +17,14 @@ shared machine hits them alike.
 3. **Random damage** (``--damage``, fractions of the bonds, at ``--steps-n`` particles):
    random bonds of the dense lattice broken before the run (both slots cleared, as the
    kernel breaks them), so the particles that miss a bond, the contact candidates, grow
-   with the fraction. At rest no non-neighbour comes within reach, so this is the cost
-   of the candidates' bookkeeping and of the broken bonds' contacts, not of pair contacts.
+   with the fraction. The lattice only creeps (the 10 m/s piston, elastic), so no
+   non-neighbour comes within reach: this is the cost of the candidates' bookkeeping and
+   of the broken bonds' contacts, not of pair contacts.
 4. **Run states** (``--states RUN_DIR ...``): each run's checkpoint (a real damaged state:
-   comminuted, moving fragments) against the same scene at t = 0, ``--state-steps`` steps:
-   the excess per bond-update is what the damage costs.
+   comminuted, moving fragments) against the same scene at t = 0 (which has the void
+   rims' candidates already), ``--state-steps`` steps: the excess per bond-update is what
+   the damage costs. Broken fractions are taken at the checkpoint, of the whole scene's
+   bonds and of the sample's own (an intact trap dilutes the first).
 
 Writes one JSON line per record to stdout, ``--csv`` (one row per record) and ``--png``
 (three panels: plots.scaling_figure).
@@ -94,6 +97,16 @@ def break_bonds(sim: Simulation, fraction: float, seed: int = 0) -> int:
     return len(i)
 
 
+def broken_fractions(sim: Simulation, in_sample: np.ndarray) -> tuple[float, float]:
+    """(broken / bonds of the whole scene, broken / bonds with both ends in the sample):
+    a bond is counted once, from slots 0-2 of its first end, broken when its bit is clear."""
+    nbr = sim.net.neighbour
+    i, k = np.nonzero(nbr[:, :3] >= 0)
+    broken = (sim.intact[i] >> k.astype(np.uint8) & 1) == 0
+    own = in_sample[i] & in_sample[nbr[i, k]]
+    return float(broken.mean()), float(broken[own].mean())
+
+
 def dense(n: float):
     cfg = scene_config("dense", n)
     sample, _ = build_sample(cfg)
@@ -149,7 +162,8 @@ def by_steps(args) -> None:
 
 def by_damage(args) -> None:
     """Random broken bonds: the candidates' bookkeeping and the broken-bond (slot)
-    contacts; at rest no non-neighbour is within reach, so the pair list stays empty."""
+    contacts; in the creeping lattice no non-neighbour comes within reach, so the pair
+    list stays empty."""
     sample, cfg = dense(args.steps_n)
     fracs = sorted(args.damage)
     sims, broken = [], []
@@ -180,18 +194,18 @@ def by_states(args) -> None:
         state, _ = load_checkpoint(run_dir / "checkpoint.npz")
         fresh, damaged = Simulation(sample, cfg), Simulation(sample, cfg)
         damaged.load_state(state)
+        t_s, whole, own = damaged.time_s, *broken_fractions(damaged, sample.region == 0)
         for sim in (fresh, damaged):
             sim.advance(args.warmup)
         walls = best_of_rounds([fresh, damaged], [args.state_steps] * 2, args.repeat)
         per = [w / (sim.net.n_bonds * args.state_steps) * 1e9 for w in walls]
-        broken = damaged.broken_counts()[0]
         rec = {"part": "states", "run": str(run_dir), "n_particles": damaged.net.n}
-        rec |= {"broken_fraction": broken / damaged.net.n_bonds, "time_s": damaged.time_s}
+        rec |= {"time_s": t_s, "broken_fraction": whole, "sample_broken_fraction": own}
         rec |= {"contact_candidates": len(damaged.cand), "pairs": len(damaged.partners)}
         rec |= {"ns_per_bond_update_fresh": per[0], "ns_per_bond_update": per[1]}
         rec |= {"relative_to_fresh": per[1] / per[0], "threads": args.threads}
         log(
-            f"  {run_dir}: broken {broken / damaged.net.n_bonds:.1%}, "
+            f"  {run_dir}: broken {whole:.1%} (sample {own:.1%}), "
             f"{per[1]:.2f} against {per[0]:.2f} ns/bond-update"
         )
         emit(rec)

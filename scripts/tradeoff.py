@@ -16,7 +16,7 @@ enough that nothing comes back inside the run (MODEL.md §6), friction 0.3, fram
   only the chunks differ, so its differences are the floor of what a change can show.
 
 Two rows combine knobs: ``quick_look`` and ``production``, the README's recommended
-settings below the reference.
+settings below the reference; they run only when ``--only`` names them.
 
 (One state precision is offered, float64, so there is no precision knob.) Cost: wall
 seconds, bond-updates (bonds x steps) and peak memory of the run. Error: relative
@@ -27,6 +27,7 @@ value). Writes ``tradeoff.csv`` and ``tradeoff.png`` (error against cost) into `
     python scripts/tradeoff.py                         # 0.12 mm wide, 300 ns: ~1 h here
     python scripts/tradeoff.py --quick                 # the small scene: ~1 min
     python scripts/tradeoff.py --only reference dt_0.9 # some variants
+    python scripts/tradeoff.py --only quick_look production --out runs/tradeoff_rec
 """
 
 from __future__ import annotations
@@ -189,9 +190,10 @@ def main() -> int:
         args.frame = min(args.frame, 5e-9)
     base, trap = base_sets(args)
     args.out.mkdir(parents=True, exist_ok=True)
-    todo = variants(args.frame) | recommended(args.frame)
-    if args.only:
-        todo = {k: v for k, v in todo.items() if k in args.only or k == "reference"}
+    todo = variants(args.frame)
+    if args.only:  # the recommended rows run only when named
+        every = todo | recommended(args.frame)
+        todo = {k: v for k, v in every.items() if k in args.only or k == "reference"}
     warm_up(base, args.out, args.threads)
     rows = []
     for name, sets in todo.items():
@@ -202,7 +204,7 @@ def main() -> int:
     table.insert(
         1,
         "scene",
-        f"{'small' if args.quick else 'pzt_9p3'} width {args.width:g} m, "
+        f"{'small (its own width)' if args.quick else f'pzt_9p3 width {args.width:g} m'}, "
         f"{args.duration:g} s, trap {trap:.3g} m",
     )
     table.to_csv(args.out / "tradeoff.csv", index=False, float_format="%.6g")

@@ -32,6 +32,9 @@ def test_broken_bonds_clear_both_slots_and_meet_the_fraction(dense_sim):
     broken = bench_scaling.break_bonds(sim, 0.1, seed=1)
     assert sim.broken_counts()[0] - before == broken
     assert broken == pytest.approx(0.1 * sim.net.n_bonds, rel=0.1)
+    whole, own = bench_scaling.broken_fractions(sim, sample.region == 0)
+    assert whole == pytest.approx((before + broken) / sim.net.n_bonds, rel=1e-12)
+    assert own == pytest.approx(0.1, abs=0.02)  # random, so the sample's share alike
     nbr, bits = sim.net.neighbour, sim.intact
     for i, k in zip(*np.nonzero(nbr >= 0), strict=True):  # a bond is intact at both ends or none
         j = nbr[i, k]

@@ -379,27 +379,52 @@ def collapse_comparison_figure(runs: Sequence[tuple[str, object]]) -> Figure:
 
 def tradeoff_figure(table, metrics: Sequence[str]) -> Figure:
     """Relative error against the reference (log) over cost relative to it (wall time,
-    log), one panel per metric, one labelled point per variant (scripts/tradeoff.py)."""
+    log, the same range in every panel), one panel per metric, one labelled point per
+    variant (scripts/tradeoff.py). A variant with no difference at all is drawn hollow on
+    the panel's floor (a third of its smallest error); a panel whose reference has no
+    value says so."""
     fig, axes = plt.subplots(2, 3, figsize=(13, 7.5), layout="constrained")
     axes = axes.ravel()
+    cost_all = column(table, "cost_vs_reference") if has_rows(table, "cost_vs_reference") else []
+    finite = np.asarray(cost_all, dtype=float)
+    finite = finite[np.isfinite(finite) & (finite > 0)]
+    xlim = (finite.min() / 1.5, finite.max() * 1.5) if len(finite) else None
     for ax, key in zip(axes, metrics, strict=False):
         ax.set_title(key, fontsize=10)
         ax.set_xlabel("wall time / reference")
         ax.set_ylabel("relative error")
         ax.set_xscale("log")
+        if xlim:
+            ax.set_xlim(*xlim)
         ax.grid(alpha=0.3, which="both")
         if not has_rows(table, "cost_vs_reference", f"err_{key}"):
             note(ax, "no data")
             continue
         cost, err = column(table, "cost_vs_reference"), column(table, f"err_{key}")
-        ok = np.isfinite(cost) & np.isfinite(err) & (err > 0)
-        if not ok.any():
-            note(ax, "no differences to show")
+        names = np.asarray(table["variant"])
+        ok = np.isfinite(cost) & np.isfinite(err)
+        pos, zero = ok & (err > 0), ok & (err == 0) & (names != "reference")
+        if not pos.any():
+            note(ax, "the reference has no value" if not ok.any() else "no differences")
             continue
         ax.set_yscale("log")
-        ax.scatter(cost[ok], err[ok], color="C0", zorder=3)
-        for c, e, name in zip(cost[ok], err[ok], np.asarray(table["variant"])[ok], strict=True):
+        floor = err[pos].min() / 3
+        ax.scatter(cost[pos], err[pos], color="C0", zorder=3)
+        ax.scatter(cost[zero], np.full(zero.sum(), floor), facecolors="none", edgecolors="C0")
+        for c, e, name in zip(
+            cost[pos | zero], np.where(pos, err, floor)[pos | zero], names[pos | zero], strict=True
+        ):
             ax.annotate(str(name), (c, e), fontsize=7, xytext=(3, 3), textcoords="offset points")
+        if zero.any():
+            ax.axhline(floor, color="0.6", lw=0.6, ls=":")
+            ax.annotate(
+                "no difference",
+                (0.01, floor),
+                xycoords=("axes fraction", "data"),
+                fontsize=7,
+                color="0.45",
+                va="bottom",
+            )
     for ax in axes[len(metrics) :]:
         ax.set_visible(False)
     return fig

@@ -15,7 +15,8 @@ def scaling_figure(table) -> Figure:
     s per step against particles (log-log, with the line through the smallest size at
     slope 1, i.e. linear cost), wall time against steps (with the fitted line), and the
     cost per bond-update relative to the undamaged lattice against the fraction of bonds
-    broken (random breaks at rest, and checkpoints of real runs)."""
+    broken (random breaks in a creeping lattice, and checkpoints of real runs against
+    their t = 0, broken fraction of the whole scene's bonds)."""
     fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(14, 4.2), layout="constrained")
     parts = table["part"] if has_rows(table, "part") else None
 
@@ -54,14 +55,14 @@ def scaling_figure(table) -> Figure:
     d, runs = rows("damage"), rows("states")
     a3.set_title("cost against damage", fontsize=10)
     a3.set_xlabel("fraction of bonds broken")
-    a3.set_ylabel("cost per bond-update / undamaged")
+    a3.set_ylabel("cost per bond-update / same scene undamaged")
     drew = False
     if has_rows(d, "damaged_fraction", "relative_to_undamaged"):
         a3.plot(
             column(d, "damaged_fraction"),
             column(d, "relative_to_undamaged"),
             "o-",
-            label="random breaks, at rest",
+            label="random breaks, creeping lattice",
         )
         drew = True
     if has_rows(runs, "broken_fraction", "relative_to_fresh"):
