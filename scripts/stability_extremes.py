@@ -15,7 +15,8 @@
   dynamical matrix; dt forced past the bound on the Simulation): how the run ends
   (healthy, or the step at which Simulation.healthy() reports the blow-up), energy error,
   broken bonds.
-* ``geometry``: the degenerate geometries of tests/test_extremes.py at 300 m/s.
+* ``geometry``: the degenerate geometries (``GEOMETRIES``, which tests/test_extremes.py
+  runs too) at 300 m/s.
 
     python scripts/stability_extremes.py [velocity|dt|geometry ...] [--length 100e-6]
         [--width 20e-6] [--porous] [--threads 1]
@@ -38,8 +39,10 @@ from lsmshock.loading import wave_speeds
 from lsmshock.sample import build_sample
 from lsmshock.solver import Simulation
 
+#: Fracture energies no impact here can reach (U_s = 5e-4 J a bond): a purely elastic run.
 UNBREAKABLE = ["fracture.grain_energy_j_m2=1e9", "fracture.gb_energy_j_m2=1e9"]
 VELOCITIES = (1.0, 3.0, 10.0, 30.0, 100.0, 300.0, 1000.0, 3000.0)
+#: The degenerate geometries of the issue (piston at the left unless a flyer is named).
 GEOMETRIES = {
     "porosity 0": [
         "lattice.length_m=40e-6",

@@ -11,6 +11,7 @@ were measured on this repository (plane stress, E = 250 GPa, G = 104 GPa, ρ = 5
 from __future__ import annotations
 
 import csv
+import importlib.util
 import json
 import math
 from pathlib import Path
@@ -31,8 +32,16 @@ from lsmshock.solver import Simulation, TimeStepTooLarge
 from lsmshock.workflows.run import run_directory
 from lsmshock.workflows.sample_dir import write_sample_dir
 
-#: Fracture energies no impact here can reach (U_s = 5e-4 J a bond): a purely elastic run.
-UNBREAKABLE = ("fracture.grain_energy_j_m2=1e9", "fracture.gb_energy_j_m2=1e9")
+# The --set lists this file shares with scripts/stability_extremes.py, defined there once:
+# UNBREAKABLE, fracture energies no impact here can reach (U_s = 5e-4 J a bond: a purely
+# elastic run), and GEOMETRIES, the degenerate geometries of the issue (piston at the
+# left unless a flyer is named).
+_spec = importlib.util.spec_from_file_location(
+    "stability_extremes", Path(__file__).resolve().parents[1] / "scripts" / "stability_extremes.py"
+)
+_stability = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(_stability)
+UNBREAKABLE, GEOMETRIES = _stability.UNBREAKABLE, _stability.GEOMETRIES
 #: A dense single-crystal strip, 40 µm along the shock, 8 rows (6.93 µm) wide.
 STRIP = ("lattice.length_m=40e-6", "lattice.width_m=6.9e-6", "grains.enabled=false")
 FLYER = ("loading.kind=flyer", "loading.flyer_thickness_m=15e-6")
@@ -44,38 +53,6 @@ CRITICAL_SCENE = (
     "grains.enabled=false",
     "loading.velocity_m_s=10",
 )
-#: The degenerate geometries of the issue (piston at the left unless a flyer is named).
-GEOMETRIES = {
-    "porosity 0": (
-        "lattice.length_m=40e-6",
-        "lattice.width_m=20e-6",
-        "grains.size_m=5e-6",
-        "voids.porosity=0",
-    ),
-    "porosity 40 %": (
-        "lattice.length_m=40e-6",
-        "lattice.width_m=30e-6",
-        "grains.size_m=5e-6",
-        "voids.porosity=0.4",
-        "voids.diameter_m=4e-6",
-        "voids.tolerance=0.01",
-    ),
-    "one void": (
-        "lattice.length_m=40e-6",
-        "lattice.width_m=20e-6",
-        "grains.enabled=false",
-        "voids.explicit=[{x_m=20e-6, y_m=10e-6, diameter_m=10e-6}]",
-    ),
-    "one grain": ("lattice.length_m=20e-6", "lattice.width_m=10e-6", "grains.size_m=14e-6"),
-    "4 x 4 lattice": (
-        "lattice.length_m=2e-6",
-        "lattice.width_m=3.5e-6",
-        "grains.enabled=false",
-        "loading.kind=flyer",
-        "loading.flyer_thickness_m=2e-6",
-    ),
-    "one grain wide": ("lattice.length_m=60e-6", "lattice.width_m=8e-6", "grains.size_m=8e-6"),
-}
 
 #: The most energy a fracturing run may create (unaccounted < 0) relative to the input:
 #: four times the integration error of the elastic flyer runs (4.5e-4 to 4.8e-4).
