@@ -52,27 +52,30 @@ def scaling_figure(table) -> Figure:
         note(a2, "no data")
     a2.grid(alpha=0.3)
 
-    d, runs = rows("damage"), rows("states")
     a3.set_title("cost against damage", fontsize=10)
     a3.set_xlabel("fraction of bonds broken")
     a3.set_ylabel("cost per bond-update / same scene undamaged")
-    drew = False
-    if has_rows(d, "damaged_fraction", "relative_to_undamaged"):
-        a3.plot(
-            column(d, "damaged_fraction"),
-            column(d, "relative_to_undamaged"),
+    series = (
+        (
+            rows("damage"),
+            "damaged_fraction",
+            "relative_to_undamaged",
             "o-",
-            label="random breaks, creeping lattice",
-        )
-        drew = True
-    if has_rows(runs, "broken_fraction", "relative_to_fresh"):
-        a3.plot(
-            column(runs, "broken_fraction"),
-            column(runs, "relative_to_fresh"),
+            "random breaks, creeping lattice",
+        ),
+        (
+            rows("states"),
+            "broken_fraction",
+            "relative_to_fresh",
             "s",
-            label="run checkpoints",
-        )
-        drew = True
+            "run checkpoints (whole scene's bonds)",
+        ),
+    )
+    drew = False
+    for part, x, y, style, label in series:
+        if has_rows(part, x, y):
+            a3.plot(column(part, x), column(part, y), style, label=label)
+            drew = True
     if drew:
         a3.axhline(1.0, color="0.5", lw=0.8)
         a3.legend(fontsize=8)
