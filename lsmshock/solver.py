@@ -2,10 +2,10 @@
 
 One step is velocity Verlet (order in ``lsmshock.kernels.integrate``). Python advances the
 state in compiled chunks; between chunks it may rebuild the contact pair list, check
-health, and read diagnostics. The pair list is rebuilt at the start of every chunk and
-whenever the kernel asks (a candidate drifted half the skin, or bonds broke), so the
-sequence of rebuilds depends only on the step count and the state: a run resumed from a
-checkpoint at a chunk boundary repeats an uninterrupted one bit for bit.
+health, and read diagnostics. The pair list is rebuilt whenever the kernel asks (a
+candidate drifted half its skin, or bonds broke) and, unless the caller keeps it, at the
+start of a chunk; the checkpoint holds the list, so a run resumed at a chunk boundary
+rebuilds where an uninterrupted one does and repeats it bit for bit.
 
 State: displacements ``u`` and velocities ``v`` (n, 2), forces ``f`` of the last step,
 the intact-slot bitmask (n,), and the accumulators (work, dissipation, broken slots).
@@ -21,6 +21,7 @@ import numpy as np
 from lsmshock.config import Config
 from lsmshock.kernels import bonds as kb
 from lsmshock.kernels import contact as kc
+from lsmshock.kernels import fast_contact as fc
 from lsmshock.kernels import integrate as ki
 from lsmshock.loading import build_loading
 from lsmshock.network import build_network
@@ -32,6 +33,10 @@ class TimeStepTooLarge(ValueError):
 
 
 STATE_ARRAYS = ("u", "v", "f", "intact", "acc", "slot_energy", "slot_power")
+# the contact pair list, in checkpoints beside STATE_ARRAYS (Simulation.state)
+PAIR_ARRAYS = ("cand", "offsets", "partners", "ref", "half_skin2", "fast")
+# the grid of kernels/fast_contact.py when no candidate is fast (x0, cell, nx, ny, start, order)
+NO_GRID = (0.0, 1.0, 1, 1, np.zeros(2, np.int64), np.zeros(0, np.int64))
 
 
 class Simulation:
@@ -82,23 +87,41 @@ class Simulation:
         xy = self.net.reference_m[cand] + self.u[cand]
         if not np.isfinite(xy).all():  # blown up: healthy() reports it after the chunk
             cand, xy = cand[:0], xy[:0]
-        local = np.arange(len(cand), dtype=np.int64)
         # per-candidate skin s = 2 |v| T (T the rebuild interval while bonds break), within
         # [contact.skin, contact.fast_skin] l: a fast fragment gets a wider list instead of
-        # forcing a rebuild every few steps (kernels/contact.py: build_pairs)
+        # forcing a rebuild every few steps (kernels/contact.py: build_pairs). The fastest,
+        # whose skin would pass fast_skin, stay out of the list: their contacts are
+        # searched every step (kernels/fast_contact.py)
         speed = np.hypot(self.v[cand, 0], self.v[cand, 1])
-        skin = np.clip(speed * self._skin_time_s, *self._skin_m)
-        skin[~np.isfinite(skin)] = self._skin_m[0]
-        self.offsets, partners = kc.build_pairs(
-            xy, local, self.net.spacing_m + skin, self.net.width_m, cand, self.net.neighbour
+        wanted = speed * self._skin_time_s
+        wanted[~np.isfinite(wanted)] = 0.0
+        over = np.flatnonzero(wanted > self._skin_m[1])
+        fast = np.sort(over[np.argsort(-wanted[over], kind="stable")[: fc.FAST_MAX]])
+        skin = np.clip(wanted, *self._skin_m)
+        is_slow = np.ones(len(cand), bool)
+        is_slow[fast] = False
+        slow = np.flatnonzero(is_slow)
+        slow_offsets, partners = kc.build_pairs(
+            xy, slow, self.net.spacing_m + skin[slow], self.net.width_m, cand, self.net.neighbour
         )
+        counts = np.zeros(len(cand), np.int64)
+        counts[slow] = np.diff(slow_offsets)
+        self.offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        cell = self.net.spacing_m + 0.5 * (skin[slow].max() if len(slow) else 0.0)
+        self.fast = fast.astype(np.int64)
+        self.grid = fc.fast_grid(xy, slow, cell, self.net.width_m) if len(fast) else NO_GRID
         self.cand, self.partners, self.ref = cand, cand[partners], xy
         self.half_skin2 = (0.5 * skin) ** 2
-        self.power = np.zeros(len(cand))
-        self.cenergy = np.zeros(len(cand))
-        self.cvirial = np.zeros((len(cand), 3))
+        self.half_skin2[fast] = np.inf  # never stale: searched each step
+        self._contact_buffers()
         self.acc[ki.ACC_SINCE_BUILD] = 0
         self.acc[ki.ACC_BROKEN_AT_BUILD] = kb.count_broken_slots(self.net.intact0, intact)
+
+    def _contact_buffers(self) -> None:
+        """Per-candidate friction power, contact energy and virial, written each step."""
+        self.power = np.zeros(len(self.cand))
+        self.cenergy = np.zeros(len(self.cand))
+        self.cvirial = np.zeros((len(self.cand), 3))
 
     def _contact_into(self, f: np.ndarray, virial: bool = False) -> None:
         if len(self.cand):
@@ -123,12 +146,40 @@ class Simulation:
                 self.cvirial,
                 virial,
             )
+            if len(self.fast):
+                fc.fast_contacts(
+                    n.reference_m,
+                    self.u,
+                    self.v,
+                    self.cand,
+                    self.fast,
+                    *self.grid,
+                    n.neighbour,
+                    n.contact_kn,
+                    c.friction,
+                    self._c_cap,
+                    n.spacing_m,
+                    n.width_m,
+                    f,
+                    self.power,
+                    self.cenergy,
+                    self.cvirial,
+                    virial,
+                )
 
     # ------------------------------------------------------------------ stepping
-    def advance(self, nsteps: int) -> None:
-        """Advance exactly ``nsteps`` steps (one chunk), rebuilding pairs as needed."""
+    def advance(self, nsteps: int, keep_pairs: bool = False) -> None:
+        """Advance exactly ``nsteps`` steps (one chunk), rebuilding pairs as needed.
+
+        The pair list is rebuilt first unless ``keep_pairs``: a caller that edited the
+        state (u, v, intact) since the last advance needs that. The run loop keeps the
+        list between its chunks (it edits nothing, and the checkpoint carries the list:
+        ``state``), so a chunk boundary costs no rebuild; one every ~13 steps (1 ns
+        series rows at dt 0.9 x the bound) took a sixth of the shattered 9.3 % scene.
+        """
         n, c, ld = self.net, self.cfg.contact, self.load
-        self._pairs_for(self.intact)
+        if not keep_pairs:
+            self._pairs_for(self.intact)
         done = 0
         while done < nsteps:
             k, reason = ki.run_steps(
@@ -156,6 +207,8 @@ class Simulation:
                 self.cand,
                 self.offsets,
                 self.partners,
+                self.fast,
+                *self.grid,
                 self.ref,
                 self.half_skin2,
                 c.rebuild_after_steps,
@@ -327,12 +380,34 @@ class Simulation:
 
     # ------------------------------------------------------------------ state
     def state(self) -> dict[str, np.ndarray]:
-        return {**{name: getattr(self, name) for name in STATE_ARRAYS}, "step": np.array(self.step)}
+        """The arrays a checkpoint holds: the dynamic state, and the contact pair list as
+        it stands (candidates, CSR pairs, build positions, skins, the fast ones and
+        their grid), so that a resumed run rebuilds where an uninterrupted one does."""
+        pairs = {name: getattr(self, name) for name in PAIR_ARRAYS}
+        x0, cell_w, nx, ny, start, order = self.grid
+        pairs |= {"grid_scalars": np.array([x0, cell_w, nx, ny], float)}
+        pairs |= {"grid_start": start, "grid_order": order}
+        return {
+            **{name: getattr(self, name) for name in STATE_ARRAYS},
+            "step": np.array(self.step),
+            **{f"pairs_{k}": a for k, a in pairs.items()},
+        }
 
     def load_state(self, st: dict) -> None:
+        """Restore ``state()``; a state without the pair list (an older checkpoint) gets
+        one built from it."""
         for name in STATE_ARRAYS:
             getattr(self, name)[...] = st[name]
         self.step = int(st["step"])
+        if "pairs_cand" not in st:
+            self._pairs_for(self.intact)
+            return
+        for name in PAIR_ARRAYS:
+            setattr(self, name, np.array(st[f"pairs_{name}"]))
+        x0, cell_w, nx, ny = (float(x) for x in st["pairs_grid_scalars"])
+        start, order = np.array(st["pairs_grid_start"]), np.array(st["pairs_grid_order"])
+        self.grid = (x0, cell_w, int(nx), int(ny), start, order)
+        self._contact_buffers()
 
     def state_sha256(self) -> str:
         """Hash of the final positions and velocities (compare two runs)."""

@@ -10,11 +10,13 @@
   (5 um below 3e4). Each rate carries len(sim.cand), broken bonds, pair-list rebuilds and
   the 1-min load average (2-thread figures are worthless on a busy machine).
 * LAMMPS bpm/spring (scripts/bench_lammps.py), 1 and 2 MPI ranks, on the dense lattice's
-  n_cols x n_rows, same steps; ratio = lsmshock(t threads) / LAMMPS(t ranks).
+  n_cols x n_rows, same steps; ratio = lsmshock(t threads) / LAMMPS(t ranks), each
+  lsmshock timing taken right before its LAMMPS one, ``--rounds`` times; the median
+  ratio and the range are the figures (the machine drifts between minutes).
 * Peak RSS (getrusage ru_maxrss, the process's high-water mark) after each size.
 * Largest size: each kernel of a step timed alone (best of ``KERNEL_CALLS``) on copies of
   the simulation's arrays, called as ``ki.run_steps`` calls it (one fused kick-drift a step;
-  build_pairs only at rebuilds), and the bandwidth bound of bond_forces: bytes of one pass
+  ``build_pairs`` is a whole rebuild, ``Simulation._pairs_for``, only at rebuilds), and the bandwidth bound of bond_forces: bytes of one pass
   (read u, neighbour, tri_mask, intact, threshold when per slot; write f, intact)
   per bond, over the streaming bandwidth of a = b + s c on 80 MB arrays, best of 5, by
   numpy (one thread, two passes: 5 arrays moved) and a Numba prange loop (1 and 2 threads).
@@ -40,6 +42,7 @@ import numpy as np
 from lsmshock.config import load_config
 from lsmshock.kernels import bonds as kb
 from lsmshock.kernels import contact as kc
+from lsmshock.kernels import fast_contact as fc
 from lsmshock.kernels import integrate as ki
 from lsmshock.sample.build import build_sample
 from lsmshock.solver import Simulation
@@ -77,6 +80,8 @@ def scene_config(scene: str, n: float):
     sets += [f"lattice.length_m={total_um * 8 / 9 * 1e-6:.6e}", f"voids.diameter_m={d_um}e-6"]
     sets += [f"loading.flyer_thickness_m={total_um / 9 * 1e-6:.6e}"]
     v = 300 if scene == "porous_damaged" else 10
+    # the scene as it stood for the figures in the README: no trap, free end, dt 0.2 x
+    sets += ["loading.trap_length_m=0", 'loading.right_boundary="free"', "run.dt_safety=0.2"]
     return load_config(PZT, [*sets, f"loading.velocity_m_s={v}"])
 
 
@@ -84,6 +89,13 @@ def measure(sample, cfg, threads: int, steps: int, warmup: int, repeat: int):
     """Fresh Simulation, warm-up advance, best-of-``repeat`` timed advance."""
     numba.set_num_threads(threads)
     sim = Simulation(sample, cfg)
+    wall, rebuilds = measure_sim(sim, steps, warmup, repeat)
+    return sim, wall, rebuilds
+
+
+def measure_sim(sim, steps: int, warmup: int, repeat: int) -> tuple[float, float]:
+    """Best-of-``repeat`` wall time of ``sim.advance(steps)`` after a warm-up advance, and
+    the pair-list rebuilds per timed advance."""
     rebuilds = [0]
     pairs_for = sim._pairs_for  # count pair-list rebuilds (advance calls it)
 
@@ -98,7 +110,7 @@ def measure(sample, cfg, threads: int, steps: int, warmup: int, repeat: int):
         t0 = time.perf_counter()
         sim.advance(steps)
         best = min(best, time.perf_counter() - t0)
-    return sim, best, rebuilds[0] / repeat
+    return best, rebuilds[0] / repeat
 
 
 def time_call(fn, *args) -> float:
@@ -121,18 +133,22 @@ def kernel_split(sim, scene: str, threads: int, step_s: float) -> dict:
     ba += (n.knks, n.directions, f)
     t = {"bond_forces": time_call(kb.bond_forces, *ba)}
     t["count_broken_slots"] = time_call(kb.count_broken_slots, n.intact0, intact)
-    m = len(sim.cand)
-    if m:
-        reach = n.spacing_m + 2 * np.sqrt(sim.half_skin2)
-        xy = n.reference_m[sim.cand] + u[sim.cand]
-        pa = (xy, np.arange(m), reach, n.width_m, sim.cand, n.neighbour)
-        t["build_pairs"] = time_call(kc.build_pairs, *pa)
-        off, par = kc.build_pairs(*pa)
-        par = sim.cand[par]
+    if len(sim.cand):
+        # a whole rebuild as the solver does it (candidates, skins, the fast split, the
+        # pair list and the fast grid), from the current state: the candidates may have
+        # grown since the last rebuild of the advance, so their count is taken after it
+        t["build_pairs"] = time_call(Simulation._pairs_for, sim, sim.intact)
+        m = len(sim.cand)
+        off, par = sim.offsets, sim.partners
         ca = (n.reference_m, u, v, sim.cand, off, par, n.neighbour, intact, n.contact_kn)
         ca += (c.friction, n.mass_kg / (12 * sim.dt_s), n.spacing_m, n.width_m, f)
         ca += (np.zeros(m), np.zeros(m), np.zeros((m, 3)), False)
         t["contact_forces"] = time_call(kc.contact_forces, *ca)
+        if len(sim.fast):  # the fast fragments, searched each step (kernels/fast_contact.py)
+            fa = (n.reference_m, u, v, sim.cand, sim.fast, *sim.grid, n.neighbour, n.contact_kn)
+            fa += (c.friction, n.mass_kg / (12 * sim.dt_s), n.spacing_m, n.width_m, f)
+            fa += (np.zeros(m), np.zeros(m), np.zeros((m, 3)), False)
+            t["fast_contacts"] = time_call(fc.fast_contacts, *fa)
         t["max_drift_ratio2"] = time_call(
             kc.max_drift_ratio2, n.reference_m, u, sim.cand, sim.ref, sim.half_skin2
         )
@@ -201,8 +217,32 @@ def bond_bound(sim, scene: str, bw: dict, splits: list[dict]) -> dict:
     return rec
 
 
+def lammps_rounds(sample, cfg, n: float, args) -> None:
+    """lsmshock and LAMMPS bpm/spring on the dense lattice, one right after the other,
+    ``--rounds`` times for each thread (rank) count; each round's ratio and their median.
+
+    The machine's speed drifts from minute to minute (up to 2x between windows), so a
+    ratio of two timings taken minutes apart mixes two machines; the spread of the
+    rounds shows how far one ratio can be trusted.
+    """
+    for r in THREADS:
+        ratios = []
+        for k in range(args.rounds):
+            sim, wall, _ = measure(sample, cfg, r, args.steps, args.warmup, args.repeat)
+            ours = sim.net.n_bonds * args.steps / wall
+            del sim
+            log(f"  round {k + 1}, {r} thread(s)/rank(s): lsmshock {ours:.3e} /s; LAMMPS ...")
+            lam = lammps_rate(sample.n_cols, sample.n_rows, args.steps, args.warmup, r)
+            emit({"kind": "lammps", "n_target": n, "round": k, **lam})
+            ratios.append(ours / lam["bond_updates_per_s"])
+            rec = {"kind": "ratio", "n_target": n, "threads_or_ranks": r, "round": k}
+            emit(rec | {"lsmshock_per_s": ours, "ratio": ratios[-1]})
+            log(f"    {lam['bond_updates_per_s']:.3e} /s; lsmshock / LAMMPS = {ratios[-1]:.2f}")
+        rec = {"kind": "ratio_median", "n_target": n, "threads_or_ranks": r}
+        emit(rec | {"ratio": float(np.median(ratios)), "min": min(ratios), "max": max(ratios)})
+
+
 def run_size(n: float, args, last: bool) -> None:
-    rates: dict[int, float] = {}
     for scene in ("dense", "porous", "porous_damaged"):
         cfg = scene_config(scene, n)
         log(f"n ~ {n:.0e}, {scene}: building the sample ...")
@@ -220,21 +260,13 @@ def run_size(n: float, args, last: bool) -> None:
             rec["loadavg_1min"] = os.getloadavg()[0]  # this process adds ~1
             log(f"  {t} thread(s): {rate:.3e} bond-updates/s, {len(sim.cand)} candidates")
             emit(rec)
-            if scene == "dense":
-                rates[t] = rate
             if last and scene != "porous":
                 splits.append(kernel_split(sim, scene, t, wall / args.steps))
                 emit(splits[-1])
         if splits:
             emit(bond_bound(sim, scene, args.bw, splits))
         if scene == "dense" and not args.no_lammps:
-            for r in THREADS:
-                log(f"  LAMMPS bpm/spring, {r} rank(s), {sample.n_cols} x {sample.n_rows} ...")
-                lam = lammps_rate(sample.n_cols, sample.n_rows, args.steps, args.warmup, r)
-                emit({"kind": "lammps", "n_target": n, **lam})
-                ratio = rates[r] / lam["bond_updates_per_s"]
-                emit({"kind": "ratio", "n_target": n, "threads_or_ranks": r, "ratio": ratio})
-                log(f"    {lam['bond_updates_per_s']:.3e} /s; lsmshock / LAMMPS = {ratio:.2f}")
+            lammps_rounds(sample, cfg, n, args)
         del sample
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024**2  # KiB -> GiB
     emit({"kind": "memory", "n_target": n, "peak_rss_gib": peak})
@@ -247,6 +279,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--warmup", type=int, default=50, help="untimed steps before (and LAMMPS)")
     ap.add_argument("--damage-warmup", type=int, default=300, help="same, porous_damaged")
     ap.add_argument("--repeat", type=int, default=3, help="timed advances, best taken")
+    ap.add_argument("--rounds", type=int, default=3, help="lsmshock / LAMMPS pairs per count")
     ap.add_argument("--no-lammps", action="store_true", help="skip the LAMMPS comparison")
     ap.add_argument("--quick", action="store_true", help="smoke test: 1e4, 50 steps, no LAMMPS")
     ap.add_argument("--csv", type=Path, help="also write every record to this CSV file")

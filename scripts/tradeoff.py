@@ -94,6 +94,7 @@ def base_sets(args) -> tuple[list[str], float]:
         config, length = ROOT / "configs" / "pzt_9p3.toml", 1.6e-3
         sets = [f"lattice.width_m={args.width:g}", f"run.duration_s={args.duration:g}"]
         sets += [f"loading.flyer_thickness_m={args.flyer:g}", "voids.tolerance=0.006"]
+        sets += ["run.dt_safety=0.2"]  # the finest step, whatever the shipped config uses
     # a trap the wave cannot cross and come back from inside the run
     trap = max(0.0, (c_l * args.duration - length) / 2) + 20e-6
     sets += [f"loading.trap_length_m={trap:.4g}", 'loading.right_boundary="free"']

@@ -306,3 +306,61 @@ def test_kick_drift_matches_reference_and_flushes_subnormal_tails():
     kick_drift(u, v, f, 0.5, 0.1, mask, vd, 1e-30, 1e-20)
     assert np.array_equal(v, v_ref) and np.array_equal(u, u_ref)
     assert u[0, 0] == 0.0 and v[1, 1] == 0.0
+
+
+def test_fast_contacts_with_the_slow_pair_list_equal_every_pair_in_reach():
+    """Fast candidates out of the pair list, searched each step in the grid of the slow
+    ones' build positions (kernels/fast_contact.py): with the slow ones drifted up to half
+    their skin since the build and the fast ones anywhere, every pair closer than l gets
+    its force (brute force over all pairs), a fast-fast pair and a lattice-neighbour pair
+    (left to the slot table) included; the power and energy are the pair list's."""
+    from lsmshock.kernels.fast_contact import fast_contacts, fast_grid
+
+    xy_build, width = random_cloud(n=400, seed=7)
+    n = len(xy_build)
+    rng = np.random.default_rng(8)
+    skin = 0.3
+    drift = rng.normal(size=(n, 2))
+    drift *= (0.49 * skin / 2) / np.hypot(*drift.T)[:, None]  # under half the skin
+    fast = np.array([10, 111, 250], dtype=np.int64)
+    # fast ones go anywhere: one next to another fast one, one across the periodic edge
+    drift[fast[0]] = xy_build[fast[1]] + [0.6, 0.1] - xy_build[fast[0]]
+    drift[fast[2]] = [0.0, width - 0.3] - xy_build[fast[2]] + [xy_build[fast[2], 0], 0.0]
+    xy = xy_build + drift
+    v = rng.normal(size=(n, 2))
+    cand = np.arange(n, dtype=np.int64)
+    nbr = np.full((n, 6), -1, np.int32)
+    intact = np.zeros(n, np.uint8)
+    near = int(np.argsort(np.hypot(*(xy - xy[fast[2]]).T))[1])  # a lattice neighbour
+    nbr[fast[2], 0], nbr[near, 3] = near, fast[2]
+    slow = np.setdiff1d(cand, fast)
+    off_slow, partners = build_pairs(xy_build, slow, np.full(len(slow), 1 + skin), width, cand, nbr)
+    counts = np.zeros(n, np.int64)
+    counts[slow] = np.diff(off_slow)
+    offsets = np.concatenate([[0], np.cumsum(counts)])
+    kn, mu, cap = 2.0, 0.3, 0.5
+    f = np.zeros((n, 2))
+    power, energy, vir = np.zeros(n), np.zeros(n), np.zeros((n, 3))
+    args = (nbr, kn, mu, cap, 1.0, width, f, power, energy, vir, True)
+    contact_forces(xy, np.zeros((n, 2)), v, cand, offsets, partners, nbr, intact, *args[1:])
+    grid = fast_grid(xy_build, slow, 1.0 + skin / 2, width)
+    total = fast_contacts(xy, np.zeros((n, 2)), v, cand, fast, *grid, *args)
+    everyone = {int(i): [j for j in range(n) if j != i] for i in cand}
+    ref = contact_ref(xy, v, everyone, nbr, intact, kn, mu, cap, 1.0, width)
+    for i in range(n):
+        assert np.allclose(f[i], ref[i], rtol=1e-12, atol=1e-14), i
+    assert np.abs(f[fast]).min() > 0  # each fast one touches something
+    d = xy[fast[0]] - xy[fast[1]]
+    assert np.hypot(*d) < 1.0  # the fast-fast pair is in contact
+    assert total > 0 and np.abs(f.sum(axis=0)).max() < 1e-12
+    # the same pairs all in one list: the same power and energy per candidate
+    off_all, part_all = build_pairs(xy, cand, np.full(n, 1.0 + 1e-9), width, cand, nbr)
+    f2 = np.zeros((n, 2))
+    p2, e2, v2 = np.zeros(n), np.zeros(n), np.zeros((n, 3))
+    contact_forces(
+        xy, np.zeros((n, 2)), v, cand, off_all, part_all, nbr, intact, kn, mu, cap, 1.0,
+        width, f2, p2, e2, v2, True,
+    )  # fmt: skip
+    assert np.allclose(f, f2, rtol=1e-12, atol=1e-14)
+    for got, want in ((power, p2), (energy, e2), (vir, v2)):
+        assert np.allclose(got, want, rtol=1e-12, atol=1e-14)

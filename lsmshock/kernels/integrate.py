@@ -4,7 +4,8 @@ Order of one step (MODEL.md §7), with h = Δt / 2m:
 
 1. v ← v + h f;  driven particles: v ← v_drive;  u ← u + Δt v
 2. f ← bond forces (fracture check inside) + contact between the ends of broken bonds
-   (from the slot table) + contact of other candidate pairs (pair list) + dashpot −c v
+   (from the slot table) + contact of other candidate pairs (pair list; the few fast
+   candidates searched afresh, kernels/fast_contact.py) + dashpot −c v
 3. v ← v + h f;  driven particles: v ← v_drive
 4. accumulate: work of the driven particles −½ (F_n + F_{n+1}) · v_drive Δt and their
    impulse −½ (F_n + F_{n+1}) Δt, dashpot and friction dissipation.
@@ -28,6 +29,7 @@ from numba import prange
 from lsmshock.kernels import njit
 from lsmshock.kernels.bonds import bond_forces, count_broken_slots
 from lsmshock.kernels.contact import contact_forces, max_drift_ratio2, slot_contacts
+from lsmshock.kernels.fast_contact import fast_contacts
 
 # slots of the float64 accumulator array ``acc`` carried between chunks (and checkpoints)
 ACC_WORK = 0  # work done by the driven particles on the rest (J)
@@ -126,6 +128,13 @@ def run_steps(
     cand,
     offsets,
     partners,
+    fast,
+    grid_x0,
+    cell_w,
+    nx,
+    ny,
+    grid_start,
+    grid_order,
     ref,
     half_skin2,
     rebuild_after,
@@ -191,6 +200,31 @@ def run_steps(
                 cvirial,
                 False,
             )
+            if fast.shape[0] > 0:
+                fast_contacts(
+                    x0,
+                    u,
+                    v,
+                    cand,
+                    fast,
+                    grid_x0,
+                    cell_w,
+                    nx,
+                    ny,
+                    grid_start,
+                    grid_order,
+                    nbr,
+                    kn,
+                    mu,
+                    c_cap,
+                    spacing,
+                    width,
+                    f,
+                    power,
+                    cenergy,
+                    cvirial,
+                    False,
+                )
             acc[ACC_FRICTION] += power.sum() * dt
         acc[ACC_DASHPOT] += _dashpot(v, f, dash_idx, dash_c) * dt
         fx, fy = _drive_force(f, driven)

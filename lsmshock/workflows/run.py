@@ -203,7 +203,7 @@ def run_directory(
             while sim.step < sched.total:
                 n = sched.next_stop(sim.step) - sim.step
                 ts = time.perf_counter()
-                sim.advance(n)
+                sim.advance(n, keep_pairs=True)  # the list from the last chunk (or checkpoint)
                 stepping_s += time.perf_counter() - ts
                 stepped += n
                 ok, why = sim.healthy()

@@ -1,0 +1,161 @@
+"""Contact of fast fragments, searched afresh every step instead of kept in the pair list.
+
+A free particle flying at km/s (debris of the seed law's surface bonds; MODEL.md §5)
+needs a pair-list skin of many l, or forces a rebuild every few steps. In the shattered
+9.3 % scene at 800 ns, 23 of 5e5 candidates moved faster than 300 m/s (up to 3.4 km/s),
+and they rebuilt the whole pair list (0.16 s) every second step.
+
+So the candidates whose skin 2 |v| T would exceed ``contact.fast_skin`` (at most
+``FAST_MAX`` of them, the fastest) stay out of the pair list. Each step, each of them
+looks for partners
+
+- among the slow candidates, in the 3 x 3 cells around it of a grid of their positions
+  when the list was built. The cells are at least l + the largest slow half skin wide: a
+  slow candidate drifts less than its half skin before the list is rebuilt, so one within
+  l of the fast particle now sat within that distance of it then;
+- among the other fast ones, directly.
+
+The contact law is the pair list's (``contact.pair_force``), and so is the exclusion of
+lattice neighbours (the slot table's). Both ends of each pair get their force, half the
+friction power, half the contact energy and the pair's virial here, in a fixed serial
+order, so the result does not depend on the thread count.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from lsmshock.kernels import njit
+from lsmshock.kernels.contact import pair_force
+
+FAST_MAX = 256  # fast candidates served here; any beyond (slower) keep a clipped skin
+
+
+@njit()
+def fast_grid(ref, slow, cell_min, width):
+    """Cells of the slow candidates' positions ``ref[slow]`` (m): cells at least
+    ``cell_min`` wide in x and y, periodic in y (period ``width``).
+
+    Returns (x_min, cell_w, nx, ny, start, order): candidate positions of cell q = cy nx +
+    cx are ``order[start[q]:start[q + 1]]``.
+    """
+    c = slow.shape[0]
+    if c == 0:
+        return 0.0, cell_min, 1, 1, np.zeros(2, np.int64), np.zeros(0, np.int64)
+    xmin = ref[slow[0], 0]
+    xmax = xmin
+    for s in range(c):
+        x = ref[slow[s], 0]
+        xmin = min(xmin, x)
+        xmax = max(xmax, x)
+    nx = max(1, min(int((xmax - xmin) / cell_min), 4 * c + 16))
+    cell_w = max((xmax - xmin) / nx, cell_min)
+    ny = max(1, min(int(width / cell_min), 4 * c + 16))
+    cell = np.empty(c, np.int64)
+    start = np.zeros(nx * ny + 1, np.int64)
+    for s in range(c):
+        a = slow[s]
+        cx = min(int((ref[a, 0] - xmin) / cell_w), nx - 1)
+        cy = int((ref[a, 1] % width) / width * ny) % ny
+        cell[s] = cy * nx + cx
+        start[cell[s] + 1] += 1
+    for q in range(nx * ny):
+        start[q + 1] += start[q]
+    order = np.empty(c, np.int64)
+    fill = start[:-1].copy()
+    for s in range(c):
+        order[fill[cell[s]]] = slow[s]
+        fill[cell[s]] += 1
+    return xmin, cell_w, nx, ny, start, order
+
+
+@njit()
+def _touch(
+    a, b, x0, u, v, cand, nbr, kn, mu, c_cap, spacing, width, f, power, energy, virial, want_virial
+):
+    """Contact of candidates a and b (positions in ``cand``) if closer than l and not
+    lattice neighbours: forces on both, half the power and energy to each; returns the
+    pair's friction power (W)."""
+    i = cand[a]
+    j = cand[b]
+    rx = x0[j, 0] + u[j, 0] - x0[i, 0] - u[i, 0]
+    ry = x0[j, 1] + u[j, 1] - x0[i, 1] - u[i, 1]
+    ry -= width * math.floor(ry / width + 0.5)
+    r2 = rx * rx + ry * ry
+    if r2 >= spacing * spacing or r2 == 0.0:
+        return 0.0
+    for k in range(6):
+        if nbr[i, k] == j:
+            return 0.0
+    wx = v[j, 0] - v[i, 0]
+    wy = v[j, 1] - v[i, 1]
+    px, py, pp, pe = pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing)
+    f[i, 0] += px
+    f[i, 1] += py
+    f[j, 0] -= px
+    f[j, 1] -= py
+    for e in (a, b):
+        power[e] += 0.5 * pp
+        energy[e] += 0.5 * pe
+        if want_virial:
+            virial[e, 0] += rx * px  # r_ji ⊗ f_j = r_ij ⊗ f_i
+            virial[e, 1] += ry * py
+            virial[e, 2] += 0.5 * (rx * py + ry * px)
+    return pp
+
+
+@njit()
+def fast_contacts(
+    x0,
+    u,
+    v,
+    cand,
+    fast,
+    grid_x0,
+    cell_w,
+    nx,
+    ny,
+    start,
+    order,
+    nbr,
+    kn,
+    mu,
+    c_cap,
+    spacing,
+    width,
+    f,
+    power,
+    energy,
+    virial,
+    want_virial,
+):
+    """Add the contacts of the fast candidates (``fast``: positions in ``cand``) to ``f``,
+    and add their power (W), energy (J) and, with ``want_virial``, virial (N m) to the
+    per-candidate arrays ``contact_forces`` wrote; returns the friction power of these pairs (W)."""
+    total = 0.0
+    for q in range(fast.shape[0]):
+        a = fast[q]
+        i = cand[a]
+        xi = x0[i, 0] + u[i, 0]
+        yi = x0[i, 1] + u[i, 1]
+        if not (math.isfinite(xi) and math.isfinite(yi)):
+            continue
+        cx = min(max(int(math.floor((xi - grid_x0) / cell_w)), 0), nx - 1)
+        cy = int((yi % width) / width * ny) % ny
+        for t in range(3 if ny >= 3 else ny):  # every cell row once, also when ny < 3
+            qy = (cy + t - 1) % ny if ny >= 3 else t
+            for qx in range(max(cx - 1, 0), min(cx + 2, nx)):
+                cell = qy * nx + qx
+                for s in range(start[cell], start[cell + 1]):
+                    total += _touch(
+                        a, order[s], x0, u, v, cand, nbr, kn, mu, c_cap, spacing, width,
+                        f, power, energy, virial, want_virial,
+                    )  # fmt: skip
+        for q2 in range(q + 1, fast.shape[0]):
+            total += _touch(
+                a, fast[q2], x0, u, v, cand, nbr, kn, mu, c_cap, spacing, width,
+                f, power, energy, virial, want_virial,
+            )  # fmt: skip
+    return total
