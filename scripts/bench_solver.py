@@ -15,11 +15,13 @@
   ratio and the range are the figures (the machine drifts between minutes).
 * Peak RSS (getrusage ru_maxrss, the process's high-water mark) after each size.
 * Largest size: each kernel of a step timed alone (best of ``KERNEL_CALLS``) on copies of
-  the simulation's arrays, called as ``ki.run_steps`` calls it (one fused kick-drift a step;
-  ``build_pairs`` is a whole rebuild, ``Simulation._pairs_for``, only at rebuilds), and the bandwidth bound of bond_forces: bytes of one pass
-  (read u, neighbour, tri_mask, intact, threshold when per slot; write f, intact)
-  per bond, over the streaming bandwidth of a = b + s c on 80 MB arrays, best of 5, by
-  numpy (one thread, two passes: 5 arrays moved) and a Numba prange loop (1 and 2 threads).
+  the simulation's arrays, called as ``ki.run_steps`` calls it (one fused kick-drift a
+  step; ``build_pairs`` is a whole rebuild, ``Simulation._pairs_for``, only at
+  rebuilds), and the bandwidth bound of bond_forces: bytes of one pass (read u,
+  neighbour, tri_mask, intact, threshold when per slot; write f, intact) per bond, over
+  the streaming bandwidth of a = b + s c on 80 MB arrays, best of 5, by
+  numpy (one thread, two passes: 5 arrays moved) and a Numba prange loop (1 and 2
+  threads).
 
     python scripts/bench_solver.py [--sizes 1e5 1e6] [--steps 200] [--no-lammps] [--csv F]
     python scripts/bench_solver.py --quick      # 1e4 particles, 50 steps, no LAMMPS

@@ -6,9 +6,9 @@ a run directory's checkpoint (usually its last), beside the whole step.
 The whole step is ``Simulation.advance`` over ``--steps`` steps (best of ``--repeat``,
 pair-list rebuilds counted and their time included); the kernels are timed as
 ``scripts/bench_solver.py`` times them (best of 20 calls on copies of the arrays). The
-rebuild share is rebuilds per step x one whole rebuild (``build_pairs_s``); what neither accounts for
-(the serial bookkeeping of ``run_steps``, the dashpot, the candidate drift check's
-branch, Python between rebuilds) is the remainder.
+rebuild share is rebuilds per step x one whole rebuild (``build_pairs_s``); what neither
+accounts for (the serial bookkeeping of ``run_steps``, the dashpot, the candidate drift
+check's branch, Python between rebuilds) is the remainder.
 """
 
 from __future__ import annotations

@@ -48,6 +48,45 @@ def pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing):
     return px, py, power, 0.5 * kn * (spacing - r) ** 2
 
 
+@njit()
+def bin_cells(xy, idx, cell_min, width):
+    """Counting sort of the points ``xy[idx]`` (at least one) into cells at least
+    ``cell_min`` wide in x and y, periodic in y (period ``width``), numbered row by row
+    like the particles, at most ~one cell per point (a spread-out or blown-up set stays
+    cheap).
+
+    Returns (x_min, cell_w, nx, ny, cell, start, order): point s (``xy[idx[s]]``) is in
+    cell ``cell[s]`` = cy nx + cx, and the points of cell q are ``order[start[q]:start[q +
+    1]]`` (positions s in ``idx``).
+    """
+    c = idx.shape[0]
+    xmin = xy[idx[0], 0]
+    xmax = xmin
+    for a in range(c):
+        x = xy[idx[a], 0]
+        xmin = min(xmin, x)
+        xmax = max(xmax, x)
+    nx = max(1, min(int(min((xmax - xmin) / cell_min, 4.0 * c + 16.0)), 4 * c + 16))
+    ny = max(1, min(int(width / cell_min), 4 * c + 16))
+    cell_w = max((xmax - xmin) / nx, 1e-300)
+    cell = np.empty(c, np.int64)
+    start = np.zeros(nx * ny + 1, np.int64)
+    for a in range(c):
+        i = idx[a]
+        cx = min(int((xy[i, 0] - xmin) / cell_w), nx - 1)
+        cy = int((xy[i, 1] % width) / width * ny) % ny
+        cell[a] = cy * nx + cx
+        start[cell[a] + 1] += 1
+    for q in range(nx * ny):
+        start[q + 1] += start[q]
+    order = np.empty(c, np.int64)
+    fill = start[:-1].copy()
+    for a in range(c):
+        order[fill[cell[a]]] = a
+        fill[cell[a]] += 1
+    return xmin, cell_w, nx, ny, cell, start, order
+
+
 @njit(parallel=True)
 def build_pairs(xy, cand, reach, width, ids, nbr):
     """Pair list of candidates closer than the mean of their reaches, |x_j − x_i| <
@@ -71,31 +110,7 @@ def build_pairs(xy, cand, reach, width, ids, nbr):
     cutoff = 0.0  # cells at least the largest reach wide
     for a in range(c):
         cutoff = max(cutoff, reach[a])
-    xmin = xy[cand[0], 0]
-    xmax = xmin
-    for a in range(c):
-        x = xy[cand[a], 0]
-        xmin = min(xmin, x)
-        xmax = max(xmax, x)
-    # at most ~one cell per candidate: a spread-out (or blown-up) set stays cheap
-    nx = max(1, min(int(min((xmax - xmin) / cutoff, 4.0 * c + 16.0)), 4 * c + 16))
-    ny = max(1, min(int(width / cutoff), 4 * c + 16))
-    cell_w = max((xmax - xmin) / nx, 1e-300)
-    cell = np.empty(c, np.int64)
-    start = np.zeros(nx * ny + 1, np.int64)
-    for a in range(c):
-        i = cand[a]
-        cx = min(int((xy[i, 0] - xmin) / cell_w), nx - 1)
-        cy = int((xy[i, 1] % width) / width * ny) % ny
-        cell[a] = cy * nx + cx
-        start[cell[a] + 1] += 1
-    for q in range(nx * ny):
-        start[q + 1] += start[q]
-    order = np.empty(c, np.int64)  # counting sort: candidates of cell q at start[q]..
-    fill = start[:-1].copy()
-    for a in range(c):
-        order[fill[cell[a]]] = a
-        fill[cell[a]] += 1
+    xmin, cell_w, nx, ny, cell, start, order = bin_cells(xy, cand, cutoff, width)
     # a table as wide as the most candidates any 3 x 3 block of cells holds: no overflow
     wide = 1
     for a in range(c):

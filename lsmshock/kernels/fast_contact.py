@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 from lsmshock.kernels import njit
-from lsmshock.kernels.contact import pair_force
+from lsmshock.kernels.contact import bin_cells, pair_force
 
 FAST_MAX = 256  # fast candidates served here; any beyond (slower) keep a clipped skin
 
@@ -36,39 +36,17 @@ FAST_MAX = 256  # fast candidates served here; any beyond (slower) keep a clippe
 @njit()
 def fast_grid(ref, slow, cell_min, width):
     """Cells of the slow candidates' positions ``ref[slow]`` (m): cells at least
-    ``cell_min`` wide in x and y, periodic in y (period ``width``).
+    ``cell_min`` wide in x and y, periodic in y (period ``width``), by ``contact.bin_cells``
+    (a lone column may be narrower when all x lie closer: a fast particle is clipped
+    into it).
 
     Returns (x_min, cell_w, nx, ny, start, order): candidate positions of cell q = cy nx +
     cx are ``order[start[q]:start[q + 1]]``.
     """
-    c = slow.shape[0]
-    if c == 0:
+    if slow.shape[0] == 0:
         return 0.0, cell_min, 1, 1, np.zeros(2, np.int64), np.zeros(0, np.int64)
-    xmin = ref[slow[0], 0]
-    xmax = xmin
-    for s in range(c):
-        x = ref[slow[s], 0]
-        xmin = min(xmin, x)
-        xmax = max(xmax, x)
-    nx = max(1, min(int((xmax - xmin) / cell_min), 4 * c + 16))
-    cell_w = max((xmax - xmin) / nx, cell_min)
-    ny = max(1, min(int(width / cell_min), 4 * c + 16))
-    cell = np.empty(c, np.int64)
-    start = np.zeros(nx * ny + 1, np.int64)
-    for s in range(c):
-        a = slow[s]
-        cx = min(int((ref[a, 0] - xmin) / cell_w), nx - 1)
-        cy = int((ref[a, 1] % width) / width * ny) % ny
-        cell[s] = cy * nx + cx
-        start[cell[s] + 1] += 1
-    for q in range(nx * ny):
-        start[q + 1] += start[q]
-    order = np.empty(c, np.int64)
-    fill = start[:-1].copy()
-    for s in range(c):
-        order[fill[cell[s]]] = slow[s]
-        fill[cell[s]] += 1
-    return xmin, cell_w, nx, ny, start, order
+    xmin, cell_w, nx, ny, _, start, order = bin_cells(ref, slow, cell_min, width)
+    return xmin, cell_w, nx, ny, start, slow[order]
 
 
 @njit()
