@@ -3,7 +3,7 @@
 # porosity of configs/pzt_9p3.toml with --set, then one `lsmshock analyze` over all runs
 # (shielded length, shield ratio and mean damage against porosity in runs/sweep/comparison).
 #
-#   scripts/porosity_sweep.sh                         # full width (0.4 mm), ~4 x 12 min here
+#   scripts/porosity_sweep.sh                         # full width (0.4 mm), ~4 x 30 min here
 #   POROSITIES="0.093 0.12" EXTRA="--set lattice.width_m=2e-4" scripts/porosity_sweep.sh
 #
 # A run that is already complete is skipped; an interrupted one is resumed; a failed run
