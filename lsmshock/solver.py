@@ -174,8 +174,9 @@ class Simulation:
         The pair list is rebuilt first unless ``keep_pairs``: a caller that edited the
         state (u, v, intact) since the last advance needs that. The run loop keeps the
         list between its chunks (it edits nothing, and the checkpoint carries the list:
-        ``state``), so a chunk boundary costs no rebuild; one every ~13 steps (1 ns
-        series rows at dt 0.9 x the bound) took a sixth of the shattered 9.3 % scene.
+        ``state``), so a chunk boundary costs no rebuild of its own (a chunk is ~13 steps
+        with 1 ns series rows at dt 0.9 x the bound; the full shattered 9.3 % scene went
+        from 12:40 to 11:58).
         """
         n, c, ld = self.net, self.cfg.contact, self.load
         if not keep_pairs:
