@@ -160,6 +160,14 @@ class Loading:
 @dataclass(frozen=True)
 class Contact:
     friction: float = key(0.3, "Coulomb friction coefficient mu_f", ge=0, le=2)
+    friction_cap_time: float = key(
+        0.9,
+        "friction cap c = m / (12 T), T this x the stability bound (kernels/contact.py): "
+        "below the slip speed mu f_n / c friction is c |v_t|, the same law at any dt <= T "
+        "(a larger dt is refused); smaller: closer to Coulomb, at a smaller dt",
+        gt=0,
+        le=1,
+    )
     skin: float = key(
         0.3,
         "pair-list skin as a fraction of the spacing (list cutoff = l (1 + skin))",

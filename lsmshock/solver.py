@@ -57,6 +57,15 @@ class Simulation:
             self.dt_s = cfg.run.dt_s
         else:
             self.dt_s = cfg.run.dt_safety * self.dt_bound_s
+        cap_time_s = cfg.contact.friction_cap_time * self.dt_bound_s
+        if self.dt_s > cap_time_s * (1 + 1e-12):
+            raise TimeStepTooLarge(
+                f"dt = {self.dt_s:.4g} s (run.dt_s / run.dt_safety) exceeds contact."
+                f"friction_cap_time = {cfg.contact.friction_cap_time:g} x the bound "
+                f"({cap_time_s:.4g} s), the longest step the capped friction is stable at; "
+                f"use run.dt_safety <= {cfg.contact.friction_cap_time:g} or raise "
+                f"contact.friction_cap_time (weaker friction at low slip)"
+            )
         n = net.n
         self.step = 0
         self.u = np.zeros((n, 2))
@@ -74,7 +83,7 @@ class Simulation:
         c = cfg.contact
         self._skin_m = (c.skin * net.spacing_m, c.fast_skin * net.spacing_m)
         self._skin_time_s = 2 * c.rebuild_after_steps * self.dt_s
-        self._c_cap = net.mass_kg / (12 * self.dt_s)  # friction cap, kernels/contact.py
+        self._c_cap = net.mass_kg / (12 * cap_time_s)  # friction cap, kernels/contact.py
         self._u_tiny = 1e-24 * net.spacing_m  # flush-to-zero, kernels/integrate.py
         self._v_tiny = 1e-24 * net.spacing_m / self.dt_s
         self._pairs_for(self.intact)

@@ -143,12 +143,12 @@ def kernel_split(sim, scene: str, threads: int, step_s: float) -> dict:
         m = len(sim.cand)
         off, par = sim.offsets, sim.partners
         ca = (n.reference_m, u, v, sim.cand, off, par, n.neighbour, intact, n.contact_kn)
-        ca += (c.friction, n.mass_kg / (12 * sim.dt_s), n.spacing_m, n.width_m, f)
+        ca += (c.friction, sim._c_cap, n.spacing_m, n.width_m, f)
         ca += (np.zeros(m), np.zeros(m), np.zeros((m, 3)), False)
         t["contact_forces"] = time_call(kc.contact_forces, *ca)
         if len(sim.fast):  # the fast fragments, searched each step (kernels/fast_contact.py)
             fa = (n.reference_m, u, v, sim.cand, sim.fast, *sim.grid, n.neighbour, n.contact_kn)
-            fa += (c.friction, n.mass_kg / (12 * sim.dt_s), n.spacing_m, n.width_m, f)
+            fa += (c.friction, sim._c_cap, n.spacing_m, n.width_m, f)
             fa += (np.zeros(m), np.zeros(m), np.zeros((m, 3)), False)
             t["fast_contacts"] = time_call(fc.fast_contacts, *fa)
         t["max_drift_ratio2"] = time_call(

@@ -186,8 +186,9 @@ def test_dt_at_0p9_of_the_bound_runs_and_conserves_energy(tmp_path):
 
 def test_dt_at_1p1_of_the_bound_is_refused_naming_the_bound():
     """A run.dt_s above the bound is refused before any step, and the message gives the
-    bound (so the user can pick a dt); the bound itself is accepted."""
-    sets = [*STRIP]
+    bound (so the user can pick a dt); the bound itself is accepted (with the friction
+    cap's time at the bound too: contact.friction_cap_time = 1)."""
+    sets = [*STRIP, "contact.friction_cap_time=1"]
     bound = bound_of(*sets)
     cfg = load_config(None, [*sets, f"run.dt_s={1.1 * bound!r}"])
     with pytest.raises(TimeStepTooLarge) as err:
@@ -293,8 +294,9 @@ def test_elastic_impact_from_1_to_3000_m_s(kind, v):
 def test_contact_energy_error_converges_with_dt(name):
     """Physics: the energy residual of an elastic impact through contact is integration
     error, not a leak: it falls when Δt falls. Measured at 0.2 / 0.05 x bound: strip flyer
-    (300 m/s) -4.6e-4 / -7.4e-5; 4 x 4 lattice (10 m/s) -3.8e-3 / -5.3e-4 (roughly first
-    order: the capped friction; -1.6e-3 / -1.0e-4 without friction, second order)."""
+    (300 m/s) -4.1e-4 / -6.6e-5; 4 x 4 lattice (10 m/s) -3.5e-3 / -4.3e-4 (between first
+    and second order with the capped friction; -1.6e-3 / -1.0e-4 without friction, second
+    order)."""
     sets = (
         [*STRIP, *FLYER, "loading.velocity_m_s=300"]
         if name == "flyer on the strip"
@@ -314,13 +316,13 @@ def test_fracturing_impact_up_to_3000_m_s(kind, v):
     """Physics: a shock that shatters the lattice (default fracture energies; above ~270
     m/s a dense piston run breaks its ±60° bonds in shear, MODEL.md §4) stays finite,
     particles never pass through each other (contact kn (l - r) keeps them apart:
-    measured d_min = 0.9501, 0.8332, 0.4953 l (piston, 300, 1000, 3000 m/s), 0.9708,
-    0.9050, 0.7054 l (flyer); the elastic estimate at 3000 m/s is 1 - 1.26 ε = 0.48 l
+    measured d_min = 0.9500, 0.8324, 0.4935 l (piston, 300, 1000, 3000 m/s), 0.9705,
+    0.9045, 0.7039 l (flyer); the elastic estimate at 3000 m/s is 1 - 1.26 ε = 0.48 l
     for the piston; asserted > 0.3 l, what a 1.7 ε overshoot would give), and the energy
     balance closes to what fracture releases.
 
-    unaccounted / input, measured: piston 9.8e-3, 1.8e-4, -5.2e-4; flyer 1.6e-3, 3.9e-3,
-    -9.4e-4 (300, 1000, 3000 m/s); friction dissipates 0.8 to 6.8 %. Positive is energy
+    unaccounted / input, measured: piston 1.05e-2, 8.1e-4, -9.3e-5; flyer 1.7e-3, 4.9e-3,
+    -8.2e-5 (300, 1000, 3000 m/s); friction dissipates 0.5 to 4.6 %. Positive is energy
     released by broken bonds; negative is energy created (contact integration error, cf.
     the elastic flyer's -4.8e-4, and compressive breaks of surface bonds, see the 40 %
     porosity test). Asserted: -CREATED_AT_MOST < unaccounted / input < 0.02.

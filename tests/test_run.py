@@ -177,7 +177,8 @@ def regression_figures(tmp: Path) -> dict:
 #: Relative tolerances. Five runs that differ only in rounding (run.chunk_steps = 50, 100,
 #: 200, 400, 999 regroup the fused half kicks) agree to 1e-10 and to the bond (measured
 #: 2026-12-12, after broken bonds got their slot contacts; before, stale pair lists
-#: made the run chaotic, with a 7.6 % spread in elastic energy). The tolerances leave
+#: made the run chaotic, with a 7.6 % spread in elastic energy; re-checked 2026-12-13 with
+#: the friction cap fixed in time, chunks of 50 and 999: 1e-9). The tolerances leave
 #: room for another compiler or CPU, and still catch any change of the physics.
 TOLERANCE = {
     "broken_bonds": 0.002,

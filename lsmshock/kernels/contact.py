@@ -3,12 +3,15 @@
 For two particles closer than l that share no intact bond, with r̂ from i to j:
 
     f_i = −kn (l − r) r̂ + min(μ kn (l − r), c_cap |v_t|) v̂_t,   v_t the tangential part
-    of v_j − v_i,  c_cap = m / (12 Δt),
+    of v_j − v_i,  c_cap = m / (12 T),  Δt ≤ T,
 
 so friction drags i along with j and never exceeds μ f_n. The cap keeps the explicit
 scheme stable at low slip speed: a pair's friction cannot reverse its slip within one
-step even with six contacts (c_cap Δt / m = 1/12), where a plain regularised Coulomb law
-of small slip velocity is a stiff damper that blows up (c Δt / m > 2).
+step even with six contacts (c_cap Δt / m ≤ 1/12), where a plain regularised Coulomb law
+of small slip velocity is a stiff damper that blows up (c Δt / m > 2). T is a fixed
+fraction of the network's stability bound (contact.friction_cap_time), not the step: a
+cap tied to Δt made the law itself change with Δt, and with it the damage of a
+shattering void (README "Speed against accuracy").
 Only particles that miss a bond can touch a non-neighbour, so the candidate list holds
 just those; a serial cell list (cells of at least the cutoff) builds the pair list in a
 fixed order, so the result does not depend on the thread count.
