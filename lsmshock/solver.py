@@ -250,8 +250,8 @@ class Simulation:
         return self.net.reference_m + self.u
 
     def kinetic_energy(self) -> float:
-        v = self.v[self.not_driven]
-        return 0.5 * self.net.mass_kg * float(np.sum(v * v))
+        """½ m Σ |v|² over the particles that are not driven (J)."""
+        return 0.5 * self.net.mass_kg * float(ki.velocity_sums(self.v, self.not_driven)[0])
 
     def bond_forces_now(self) -> np.ndarray:
         """Bond forces at the current state, without the fracture check (no mutation)."""
@@ -278,7 +278,10 @@ class Simulation:
     def elastic_energy(self) -> float:
         """½ uᵀ K u = −½ Σ u·f_bond (exact while K is symmetric, MODEL.md §3a) plus the
         contact energy ½ kn (l − r)²."""
-        e = -0.5 * float(np.sum(self.u * self.bond_forces_now()))
+        n = self.net
+        per = np.empty(n.n)
+        kb.bond_energy(self.u, n.neighbour, n.tri_mask, self.intact, n.blocks, per)
+        e = float(np.sum(per))
         return e + float(self.cenergy.sum()) + float(self.slot_energy.sum())
 
     def broken_counts(self) -> tuple[int, int]:
@@ -328,7 +331,7 @@ class Simulation:
         return w / (2 * n.area_m2 * n.thickness_m)
 
     def momentum_x(self) -> float:
-        return self.net.mass_kg * float(np.sum(self.v[self.not_driven, 0]))
+        return self.net.mass_kg * float(ki.velocity_sums(self.v, self.not_driven)[1])
 
     def impactor_force_x(self) -> float:
         """x force the sample exerts on the piston or flyer (N)."""
@@ -360,11 +363,12 @@ class Simulation:
             "contact_candidates": len(self.cand),
         }
 
-    def healthy(self) -> tuple[bool, str]:
-        """False with a reason on a non-finite state or an energy runaway."""
+    def healthy(self, row: dict | None = None) -> tuple[bool, str]:
+        """False with a reason on a non-finite state or an energy runaway. ``row``: this
+        state's ``diagnostics()``, if already taken (its energies are then not redone)."""
         if not (np.isfinite(self.u).all() and np.isfinite(self.v).all()):
             return False, "non-finite positions or velocities"
-        ke = self.kinetic_energy()
+        ke = row["kinetic_energy_j"] if row else self.kinetic_energy()
         if not math.isfinite(ke):
             return False, "non-finite kinetic energy"
         put_in = float(self.acc[ki.ACC_WORK]) + self.kinetic0_j
@@ -374,9 +378,8 @@ class Simulation:
                 f"kinetic energy {ke:.3g} J exceeds {self.cfg.run.runaway_factor:g}"
                 f" x the energy put in ({put_in:.3g} J)"
             )
-        held = (
-            ke + self.elastic_energy() + float(self.acc[ki.ACC_DASHPOT] + self.acc[ki.ACC_FRICTION])
-        )
+        el = row["elastic_energy_j"] if row else self.elastic_energy()
+        held = ke + el + float(self.acc[ki.ACC_DASHPOT] + self.acc[ki.ACC_FRICTION])
         created = held - put_in
         allowed = self.cfg.run.energy_creation_limit * max(put_in, 0.0)
         if put_in > 0 and created > allowed:

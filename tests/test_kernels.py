@@ -7,8 +7,9 @@ import pytest
 from reference import bond_forces_ref, contact_ref
 
 from lsmshock.config import load_config
-from lsmshock.kernels.bonds import bond_forces, bond_virial, count_broken_slots
+from lsmshock.kernels.bonds import bond_energy, bond_forces, bond_virial, count_broken_slots
 from lsmshock.kernels.contact import build_pairs, contact_forces, max_drift_ratio2
+from lsmshock.kernels.integrate import velocity_sums
 from lsmshock.network import build_network
 from lsmshock.sample import build_sample
 
@@ -96,6 +97,29 @@ def test_bond_virial_matches_reference(net_and_sample):
                 r = net.spacing_m * net.directions[k] + d
                 ref[i] += [r[0] * fo[0], r[1] * fo[1], 0.5 * (r[0] * fo[1] + r[1] * fo[0])]
     assert np.allclose(out, ref, rtol=1e-12, atol=1e-30)
+
+
+def test_bond_energy_matches_half_u_k_u(net_and_sample):
+    """Σ e_i = ½ uᵀ K u with K assembled from the slot blocks (f_i = Σ_k S (u_j − u_i)),
+    some bonds broken."""
+    net, _ = net_and_sample
+    rng = np.random.default_rng(4)
+    u = rng.normal(scale=1e-9, size=(net.n, 2))
+    intact = net.intact0.copy()
+    i, k = np.nonzero(net.neighbour >= 0)
+    cut = (rng.random(len(i)) < 0.1) & (net.neighbour[i, k] > i)
+    for a, b in zip(i[cut], k[cut], strict=True):
+        intact[a] &= ~np.uint8(1 << b)
+        intact[net.neighbour[a, b]] &= ~np.uint8(1 << ((b + 3) % 6))
+    out = np.empty(net.n)
+    bond_energy(u, net.neighbour, net.tri_mask, intact, net.blocks, out)
+    f = np.zeros((net.n, 2))
+    for a in range(net.n):
+        for b in range(6):
+            if (intact[a] >> b) & 1:
+                f[a] += net.blocks[b, net.tri_mask[a, b]] @ (u[net.neighbour[a, b]] - u[a])
+    assert np.allclose(out, -0.5 * np.sum(u * f, axis=1), rtol=1e-12, atol=1e-40)
+    assert out.sum() > 0  # K is positive definite on a non-rigid u
 
 
 def random_cloud(n=300, seed=3, width=20.0):
@@ -364,3 +388,13 @@ def test_fast_contacts_with_the_slow_pair_list_equal_every_pair_in_reach():
     assert np.allclose(f, f2, rtol=1e-12, atol=1e-14)
     for got, want in ((power, p2), (energy, e2), (vir, v2)):
         assert np.allclose(got, want, rtol=1e-12, atol=1e-14)
+
+
+def test_velocity_sums_equal_numpy_over_the_particles_not_driven():
+    rng = np.random.default_rng(3)
+    v = rng.normal(size=(1001, 2)) * 100.0
+    not_driven = rng.random(1001) > 0.1
+    s2, sx = velocity_sums(v, not_driven)
+    assert s2 == pytest.approx(float(np.sum(v[not_driven] ** 2)), rel=1e-13)
+    assert sx == pytest.approx(float(np.sum(v[not_driven, 0])), rel=1e-12)
+    assert velocity_sums(v, np.zeros(1001, bool)) == (0.0, 0.0)

@@ -53,6 +53,28 @@ def bond_forces(u, nbr, tri, intact, thr, uniform_thr, blocks, knks, dirs, f):
 
 
 @njit(parallel=True)
+def bond_energy(u, nbr, tri, intact, blocks, out):
+    """e_i = −½ u_i · Σ_k S[k, m] (u_j − u_i) over intact slots into ``out`` (n,) (J):
+    Σ_i e_i = ½ uᵀ K u, the elastic energy, while K is symmetric (MODEL.md §3a). Per
+    particle, so a serial sum of ``out`` rounds the same for any thread count."""
+    for i in prange(u.shape[0]):
+        fx = 0.0
+        fy = 0.0
+        bits = intact[i]
+        uix = u[i, 0]
+        uiy = u[i, 1]
+        for k in range(6):
+            if (bits >> k) & 1:
+                j = nbr[i, k]
+                dx = u[j, 0] - uix
+                dy = u[j, 1] - uiy
+                m = tri[i, k]
+                fx += blocks[k, m, 0, 0] * dx + blocks[k, m, 0, 1] * dy
+                fy += blocks[k, m, 1, 0] * dx + blocks[k, m, 1, 1] * dy
+        out[i] = -0.5 * (uix * fx + uiy * fy)
+
+
+@njit(parallel=True)
 def count_broken_slots(intact0, intact):
     """Slots broken since the start, Σ popcount(intact0 & ~intact) (2 per bond; an
     integer sum, so the same for any thread count)."""

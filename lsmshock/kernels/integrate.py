@@ -80,6 +80,20 @@ def kick_drift(u, v, f, h, dt, driven_mask, v_drive, u_tiny, v_tiny):
 
 
 @njit()
+def velocity_sums(v, not_driven):
+    """(Σ |v_i|², Σ v_x,i) over the particles that are not driven (m²/s², m/s): the
+    kinetic energy over ½ m and the x momentum over m. Serial, so the sums' rounding is
+    the same for any thread count."""
+    s2 = 0.0
+    sx = 0.0
+    for i in range(v.shape[0]):
+        if not_driven[i]:
+            s2 += v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1]
+            sx += v[i, 0]
+    return s2, sx
+
+
+@njit()
 def _drive_force(f, driven):
     """The force the rest exerts on the driven set."""
     fx = 0.0

@@ -206,7 +206,9 @@ def run_directory(
                 sim.advance(n, keep_pairs=True)  # the list from the last chunk (or checkpoint)
                 stepping_s += time.perf_counter() - ts
                 stepped += n
-                ok, why = sim.healthy()
+                due = sim.step % sched.series_every == 0 or sim.step == sched.total
+                row = sim.diagnostics() if due else None
+                ok, why = sim.healthy(row)  # reuses the row's energies
                 if not ok:
                     status = "blowup"
                     message = (
@@ -215,9 +217,7 @@ def run_directory(
                         f"{cfg.run.dt_safety:g} now, or run.dt_s)"
                     )
                     break
-                row = None
-                if sim.step % sched.series_every == 0 or sim.step == sched.total:
-                    row = sim.diagnostics()
+                if row is not None:
                     series.append(row)
                 wall = wall_before + time.perf_counter() - t0
                 if sim.step % sched.frame_every == 0 or sim.step == sched.total:
