@@ -93,15 +93,14 @@ class Simulation:
     def _pairs_for(self, intact: np.ndarray) -> None:
         """Candidates (missing a bond towards a site of the scene) and their pair list."""
         cand = np.flatnonzero(intact != self.net.lattice_bits).astype(np.int64)
-        xy = self.net.reference_m[cand] + self.u[cand]
+        xy, speed = kc.candidate_state(self.net.reference_m, self.u, self.v, cand)
         if not np.isfinite(xy).all():  # blown up: healthy() reports it after the chunk
-            cand, xy = cand[:0], xy[:0]
+            cand, xy, speed = cand[:0], xy[:0], speed[:0]
         # per-candidate skin s = 2 |v| T (T the rebuild interval while bonds break), within
         # [contact.skin, contact.fast_skin] l: a fast fragment gets a wider list instead of
         # forcing a rebuild every few steps (kernels/contact.py: build_pairs). The fastest,
         # whose skin would pass fast_skin, stay out of the list: their contacts are
         # searched every step (kernels/fast_contact.py)
-        speed = np.hypot(self.v[cand, 0], self.v[cand, 1])
         wanted = speed * self._skin_time_s
         wanted[~np.isfinite(wanted)] = 0.0
         over = np.flatnonzero(wanted > self._skin_m[1])
@@ -110,15 +109,18 @@ class Simulation:
         is_slow = np.ones(len(cand), bool)
         is_slow[fast] = False
         slow = np.flatnonzero(is_slow)
-        slow_offsets, partners = kc.build_pairs(
+        slow_offsets, partners, *cells = kc.build_pairs_cells(
             xy, slow, self.net.spacing_m + skin[slow], self.net.width_m, cand, self.net.neighbour
         )
         counts = np.zeros(len(cand), np.int64)
         counts[slow] = np.diff(slow_offsets)
         self.offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-        cell = self.net.spacing_m + 0.5 * (skin[slow].max() if len(slow) else 0.0)
         self.fast = fast.astype(np.int64)
-        self.grid = fc.fast_grid(xy, slow, cell, self.net.width_m) if len(fast) else NO_GRID
+        # the fast search needs cells of at least l + the largest slow half skin: the
+        # pair list's (l + the largest skin) serve, without binning the slow ones again
+        x_min, cell_w, nx, ny, start, order = cells
+        grid = (x_min, cell_w, nx, ny, start, slow[order])
+        self.grid = grid if len(fast) and len(slow) else NO_GRID
         self.cand, self.partners, self.ref = cand, cand[partners], xy
         self.half_skin2 = (0.5 * skin) ** 2
         self.half_skin2[fast] = np.inf  # never stale: searched each step

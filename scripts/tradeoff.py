@@ -12,6 +12,8 @@ enough that nothing comes back inside the run (MODEL.md §6), friction 0.3, fram
 - dt safety 0.5 and 0.9 of the bound;
 - an absorbing right end instead of the trap;
 - friction off;
+- the friction cap's time at 0.2 x the bound instead of 0.9 x (stronger friction at low
+  slip, closer to Coulomb: the law the reference step had when the cap followed dt);
 - frames twice as far apart (the front fits see fewer points): the physics is the same,
   only the chunks differ, so its differences are the floor of what a change can show.
 
@@ -64,6 +66,7 @@ def variants(frame_s: float) -> dict[str, list[str]]:
         "dt_0.9": ["run.dt_safety=0.9"],
         "absorbing": ["loading.trap_length_m=0", 'loading.right_boundary="absorbing"'],
         "no_friction": ["contact.friction=0"],
+        "friction_cap_0.2": ["contact.friction_cap_time=0.2"],
         "frames_x2": [f"output.frame_interval_s={2 * frame_s:g}"],
     }
 

@@ -8,7 +8,14 @@ from reference import bond_forces_ref, contact_ref
 
 from lsmshock.config import load_config
 from lsmshock.kernels.bonds import bond_energy, bond_forces, bond_virial, count_broken_slots
-from lsmshock.kernels.contact import build_pairs, contact_forces, max_drift_ratio2
+from lsmshock.kernels.contact import (
+    TABLE_WIDE,
+    build_pairs,
+    build_pairs_cells,
+    candidate_state,
+    contact_forces,
+    max_drift_ratio2,
+)
 from lsmshock.kernels.integrate import velocity_sums
 from lsmshock.network import build_network
 from lsmshock.sample import build_sample
@@ -129,18 +136,23 @@ def random_cloud(n=300, seed=3, width=20.0):
 
 
 @pytest.mark.parametrize("width", [20.0, 2.5])  # 2.5: fewer than three cells across y
-def test_build_pairs_matches_brute_force(width):
+@pytest.mark.parametrize("reach", [1.3, 5.0])  # 5: more partners than TABLE_WIDE
+def test_build_pairs_matches_brute_force(width, reach):
     xy, _ = random_cloud(width=width)
     cand = np.arange(0, len(xy), 2, dtype=np.int64)
     ids = np.arange(len(xy), dtype=np.int64)
     nbr = np.full((len(xy), 6), -1, np.int32)
     nbr[cand[0], 0] = cand[1]  # a lattice neighbour is left out of the list
-    offsets, partners = build_pairs(xy, cand, np.full(len(cand), 1.3), width, ids, nbr)
+    offsets, partners = build_pairs(xy, cand, np.full(len(cand), reach), width, ids, nbr)
     for a, i in enumerate(cand):
         d = xy[cand] - xy[i]
         d[:, 1] -= width * np.floor(d[:, 1] / width + 0.5)
-        near = set(cand[(np.hypot(d[:, 0], d[:, 1]) < 1.3) & (cand != i)].tolist())
+        near = set(cand[(np.hypot(d[:, 0], d[:, 1]) < reach) & (cand != i)].tolist())
+        if i == cand[0]:
+            near.discard(int(cand[1]))
         assert set(partners[offsets[a] : offsets[a + 1]].tolist()) == near
+    if reach > 3:  # the second, wider search ran
+        assert np.diff(offsets).max() > TABLE_WIDE
 
 
 def test_build_pairs_with_per_candidate_reach_is_symmetric_and_complete():
@@ -243,6 +255,15 @@ def test_friction_never_exceeds_coulomb_and_never_reverses_slip():
         assert f[0, 1] == pytest.approx(expected)  # drags particle 0 along +y
 
 
+def test_candidate_state_gathers_positions_and_speeds():
+    rng = np.random.default_rng(9)
+    x0, u, v = rng.normal(size=(50, 2)), rng.normal(size=(50, 2)), rng.normal(size=(50, 2))
+    cand = np.array([3, 0, 49, 17], dtype=np.int64)
+    xy, speed = candidate_state(x0, u, v, cand)
+    assert np.array_equal(xy, x0[cand] + u[cand])
+    assert np.allclose(speed, np.hypot(v[cand, 0], v[cand, 1]), rtol=1e-15)
+
+
 def test_max_drift_ratio():
     """(drift / half skin)² of the worst candidate, each against its own half skin."""
     x0 = np.zeros((4, 2))
@@ -332,12 +353,15 @@ def test_kick_drift_matches_reference_and_flushes_subnormal_tails():
     assert u[0, 0] == 0.0 and v[1, 1] == 0.0
 
 
-def test_fast_contacts_with_the_slow_pair_list_equal_every_pair_in_reach():
+@pytest.mark.parametrize("grid_from", ["fast_grid", "pair-list cells"])
+def test_fast_contacts_with_the_slow_pair_list_equal_every_pair_in_reach(grid_from):
     """Fast candidates out of the pair list, searched each step in the grid of the slow
     ones' build positions (kernels/fast_contact.py): with the slow ones drifted up to half
     their skin since the build and the fast ones anywhere, every pair closer than l gets
     its force (brute force over all pairs), a fast-fast pair and a lattice-neighbour pair
-    (left to the slot table) included; the power and energy are the pair list's."""
+    (left to the slot table) included; the power and energy are the pair list's. The grid
+    is built on its own (cells of l + half the skin) or taken from the pair list's build
+    (cells of l + the skin, what the solver does)."""
     from lsmshock.kernels.fast_contact import fast_contacts, fast_grid
 
     xy_build, width = random_cloud(n=400, seed=7)
@@ -367,7 +391,15 @@ def test_fast_contacts_with_the_slow_pair_list_equal_every_pair_in_reach():
     power, energy, vir = np.zeros(n), np.zeros(n), np.zeros((n, 3))
     args = (nbr, kn, mu, cap, 1.0, width, f, power, energy, vir, True)
     contact_forces(xy, np.zeros((n, 2)), v, cand, offsets, partners, nbr, intact, *args[1:])
-    grid = fast_grid(xy_build, slow, 1.0 + skin / 2, width)
+    if grid_from == "fast_grid":
+        grid = fast_grid(xy_build, slow, 1.0 + skin / 2, width)
+    else:
+        reach = np.full(len(slow), 1 + skin)
+        *_, x_min, cell_w, nx, ny, start, order = build_pairs_cells(
+            xy_build, slow, reach, width, cand, nbr
+        )
+        assert cell_w >= 1 + skin
+        grid = (x_min, cell_w, nx, ny, start, slow[order])
     total = fast_contacts(xy, np.zeros((n, 2)), v, cand, fast, *grid, *args)
     everyone = {int(i): [j for j in range(n) if j != i] for i in cand}
     ref = contact_ref(xy, v, everyone, nbr, intact, kn, mu, cap, 1.0, width)
