@@ -84,6 +84,7 @@ class Simulation:
         self._skin_m = (c.skin * net.spacing_m, c.fast_skin * net.spacing_m)
         self._skin_time_s = 2 * c.rebuild_after_steps * self.dt_s
         self._c_cap = net.mass_kg / (12 * cap_time_s)  # friction cap, kernels/contact.py
+        self._thr2 = 2 * net.threshold_j  # 2 U_s, what kernels/bonds.py tests against
         self._u_tiny = 1e-24 * net.spacing_m  # flush-to-zero, kernels/integrate.py
         self._v_tiny = 1e-24 * net.spacing_m / self.dt_s
         self._pairs_for(self.intact)
@@ -206,7 +207,7 @@ class Simulation:
                 n.tri_mask,
                 self.intact,
                 n.intact0,
-                n.threshold_j,
+                self._thr2,
                 n.uniform_threshold,
                 n.blocks,
                 n.knks,

@@ -131,7 +131,7 @@ def kernel_split(sim, scene: str, threads: int, step_s: float) -> dict:
     numba.set_num_threads(threads)
     n, c = sim.net, sim.cfg.contact
     u, v, f, intact = sim.u.copy(), sim.v.copy(), sim.f.copy(), sim.intact.copy()
-    ba = (u, n.neighbour, n.tri_mask, intact, n.threshold_j, n.uniform_threshold, n.blocks)
+    ba = (u, n.neighbour, n.tri_mask, intact, sim._thr2, n.uniform_threshold, n.blocks)
     ba += (n.knks, n.directions, f)
     t = {"bond_forces": time_call(kb.bond_forces, *ba)}
     t["count_broken_slots"] = time_call(kb.count_broken_slots, n.intact0, intact)

@@ -47,7 +47,7 @@ def test_bond_forces_match_reference_and_break_the_same_bonds(net_and_sample):
         net.neighbour,
         net.tri_mask,
         intact,
-        thr,
+        2 * thr,  # the kernel takes 2 U_s
         net.uniform_threshold,
         net.blocks,
         net.knks,
@@ -74,7 +74,7 @@ def test_both_ends_of_a_bond_agree(net_and_sample):
         net.neighbour,
         net.tri_mask,
         intact,
-        net.threshold_j,
+        2 * net.threshold_j,
         net.uniform_threshold,
         net.blocks,
         net.knks,

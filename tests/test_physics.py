@@ -106,7 +106,7 @@ def two_particle_network():
 def step_bond(u, intact, thr):
     nbr, tri, table, knks = two_particle_network()
     f = np.zeros((2, 2))
-    bond_forces(u, nbr, tri, intact, np.full((1, 1), thr), True, table, knks, directions(), f)
+    bond_forces(u, nbr, tri, intact, np.full((1, 1), 2 * thr), True, table, knks, directions(), f)
     return f
 
 

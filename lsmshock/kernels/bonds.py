@@ -7,7 +7,9 @@ For slot k of particle i with neighbour j and d = u_j − u_i (m):
     U = ½ kn ⟨δn⟩₊² + ½ ks δs²                     (J)
 
 and the bond breaks for good when U ≥ U_s (its slot bit is cleared and it carries no
-force from that step on). Both ends compute U with bitwise-equal operands (n_{k+3} = −n_k,
+force from that step on). The kernel takes 2 U_s (``thr2``) and tests 2U ≥ 2 U_s, the
+same test bit for bit (doubling is exact in floating point) without the two halvings.
+Both ends compute U with bitwise-equal operands (n_{k+3} = −n_k,
 kn/ks copied), so they agree without talking to each other.
 """
 
@@ -20,8 +22,9 @@ from lsmshock.kernels import njit
 
 
 @njit(parallel=True)
-def bond_forces(u, nbr, tri, intact, thr, uniform_thr, blocks, knks, dirs, f):
-    """Write bond forces into ``f`` (n, 2); clear the ``intact`` bits of bonds that break."""
+def bond_forces(u, nbr, tri, intact, thr2, uniform_thr, blocks, knks, dirs, f):
+    """Write bond forces into ``f`` (n, 2); clear the ``intact`` bits of bonds that break.
+    ``thr2``: twice the thresholds, 2 U_s (J), per slot (n, 6) or (1, 1) if uniform."""
     n = u.shape[0]
     for i in prange(n):
         fx = 0.0
@@ -40,9 +43,9 @@ def bond_forces(u, nbr, tri, intact, thr, uniform_thr, blocks, knks, dirs, f):
                 dn = dx * nx + dy * ny
                 ds = dy * nx - dx * ny
                 dnp = max(dn, 0.0)
-                energy = 0.5 * knks[k, m, 0] * dnp * dnp + 0.5 * knks[k, m, 1] * ds * ds
-                t = thr[0, 0] if uniform_thr else thr[i, k]
-                if energy >= t:
+                energy2 = knks[k, m, 0] * dnp * dnp + knks[k, m, 1] * ds * ds  # 2 U
+                t2 = thr2[0, 0] if uniform_thr else thr2[i, k]
+                if energy2 >= t2:
                     bits &= ~np.uint8(1 << k)
                 else:
                     fx += blocks[k, m, 0, 0] * dx + blocks[k, m, 0, 1] * dy

@@ -129,7 +129,7 @@ def run_steps(
     tri,
     intact,
     intact0,
-    thr,
+    thr2,
     uniform_thr,
     blocks,
     knks,
@@ -175,7 +175,7 @@ def run_steps(
     for step in range(nsteps):
         if step > 0:
             kick_drift(u, v, f, 2.0 * h, dt, driven_mask, v_drive, u_tiny, v_tiny)
-        bond_forces(u, nbr, tri, intact, thr, uniform_thr, blocks, knks, dirs, f)
+        bond_forces(u, nbr, tri, intact, thr2, uniform_thr, blocks, knks, dirs, f)
         acc[ACC_FRICTION] += dt * slot_contacts(
             u,
             v,
