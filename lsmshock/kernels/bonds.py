@@ -10,7 +10,8 @@ and the bond breaks for good when U ≥ U_s (its slot bit is cleared and it carr
 force from that step on). The kernel takes 2 U_s (``thr2``) and tests 2U ≥ 2 U_s, the
 same test bit for bit (doubling is exact in floating point) without the two halvings.
 Both ends compute U with bitwise-equal operands (n_{k+3} = −n_k,
-kn/ks copied), so they agree without talking to each other.
+kn/ks copied), so they agree without talking to each other; with FMA contraction too,
+since each fused a b + c sees the same a b and c at both ends.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from numba import prange
 from lsmshock.kernels import njit
 
 
-@njit(parallel=True)
+@njit(parallel=True, contract=True)
 def bond_forces(u, nbr, tri, intact, thr2, uniform_thr, blocks, knks, dirs, f):
     """Write bond forces into ``f`` (n, 2); clear the ``intact`` bits of bonds that break.
     ``thr2``: twice the thresholds, 2 U_s (J), per slot (n, 6) or (1, 1) if uniform."""
