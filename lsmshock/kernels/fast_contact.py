@@ -38,7 +38,9 @@ def fast_grid(ref, slow, cell_min, width):
     """Cells of the slow candidates' positions ``ref[slow]`` (m): cells at least
     ``cell_min`` wide in x and y, periodic in y (period ``width``), by ``contact.bin_cells``
     (a lone column may be narrower when all x lie closer: a fast particle is clipped
-    into it).
+    into it). The narrowest grid the search allows (``cell_min`` = l + the largest slow
+    half skin); the solver instead reuses the pair list's wider cells
+    (``contact.build_pairs_cells``), and the tests check ``fast_contacts`` on both.
 
     Returns (x_min, cell_w, nx, ny, start, order): candidate positions of cell q = cy nx +
     cx are ``order[start[q]:start[q + 1]]``.
