@@ -119,9 +119,11 @@ class Simulation:
         self.fast = fast.astype(np.int64)
         # the fast search needs cells of at least l + the largest slow half skin: the
         # pair list's (l + the largest skin) serve, without binning the slow ones again
-        x_min, cell_w, nx, ny, start, order = cells
-        grid = (x_min, cell_w, nx, ny, start, slow[order])
-        self.grid = grid if len(fast) and len(slow) else NO_GRID
+        if len(fast) and len(slow):
+            x_min, cell_w, nx, ny, start, order = cells
+            self.grid = (x_min, cell_w, nx, ny, start, slow[order])
+        else:
+            self.grid = NO_GRID
         self.cand, self.partners, self.ref = cand, cand[partners], xy
         self.half_skin2 = (0.5 * skin) ** 2
         self.half_skin2[fast] = np.inf  # never stale: searched each step
