@@ -150,6 +150,14 @@ class Loading:
     right_boundary: Literal["free", "absorbing"] = key(
         "free", "right end: free, or an impedance-matched dashpot (rho c_L, rho c_T per area)"
     )
+    pulse_duration_s: float = key(
+        0.0,
+        "time the piston is driven (kind = piston); after it the piston columns move "
+        "freely and the face unloads: a square pulse of u_p = v_p (MODEL.md §6; v_f / 2 "
+        "for 2 d_f / c_L is a same-material flyer's pulse). 0: driven for the whole run",
+        unit="s",
+        ge=0,
+    )
     piston_direction: Literal["x", "y"] = key(
         "x",
         "direction the piston moves (kind = piston): x drives a compression wave, "
@@ -309,6 +317,15 @@ def check_consistency(cfg: Config) -> list[tuple[str, str]]:
                 "contact.fast_skin",
                 f"got {cfg.contact.fast_skin:g}; must be at least contact.skin = "
                 f"{cfg.contact.skin:g}",
+            )
+        )
+    if cfg.loading.pulse_duration_s > 0 and cfg.loading.kind != "piston":
+        problems.append(
+            (
+                "loading.pulse_duration_s",
+                f"got {cfg.loading.pulse_duration_s:g} s with loading.kind = "
+                f'"{cfg.loading.kind}"; a square pulse needs kind = "piston" (a flyer\'s '
+                "pulse ends by itself), or 0",
             )
         )
     problems += _check_voids(cfg)

@@ -50,6 +50,30 @@ class Analysis:
         unit="m",
         gt=0,
     )
+    sfs_damage_level: float = key(
+        0.2,
+        "the severely fractured state's front (the deformation wave, tracked by damage): "
+        "the rear edge of the run of bins from the impact face at this mean damage or more",
+        gt=0,
+        lt=1,
+    )
+    sfs_bin_m: float = key(
+        1e-5, "x-bin (initial x) of the damage profiles the SFS front is found in", unit="m", gt=0
+    )
+    sfs_smoothing_m: float = key(
+        5e-5,
+        "running-mean length over those bins (a void diameter: a collapsed void is one step "
+        "of the front)",
+        unit="m",
+        gt=0,
+    )
+    sfs_stall_m: float = key(
+        5e-5,
+        "the SFS front has stopped at the first frame after which it never gets further "
+        "than this past where it is",
+        unit="m",
+        gt=0,
+    )
     segment_m: float = key(
         1e-4, "x-segment length of the collapse ratio and the damage per segment", unit="m", gt=0
     )

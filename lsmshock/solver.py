@@ -13,6 +13,7 @@ the intact-slot bitmask (n,), and the accumulators (work, dissipation, broken sl
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 
@@ -80,6 +81,10 @@ class Simulation:
         self.not_driven[self.load.driven] = False
         self._driven_mask = (~self.not_driven).astype(np.uint8)
         self.kinetic0_j = self.kinetic_energy()
+        ld = cfg.loading
+        self.release_step: int | None = None  # the piston of a square pulse goes free
+        if ld.kind == "piston" and ld.pulse_duration_s > 0 and len(self.load.driven):
+            self.release_step = max(1, round(ld.pulse_duration_s / self.dt_s))
         c = cfg.contact
         self._skin_m = (c.skin * net.spacing_m, c.fast_skin * net.spacing_m)
         self._skin_time_s = 2 * c.rebuild_after_steps * self.dt_s
@@ -197,8 +202,11 @@ class Simulation:
             self._pairs_for(self.intact)
         done = 0
         while done < nsteps:
+            todo = nsteps - done
+            if self.release_step is not None and len(ld.driven):
+                todo = min(todo, self.release_step - self.step)
             k, reason = ki.run_steps(
-                nsteps - done,
+                todo,
                 self.dt_s,
                 n.mass_kg,
                 n.reference_m,
@@ -245,6 +253,23 @@ class Simulation:
             self.step += k
             if reason == ki.STOP_REBUILD:
                 self._pairs_for(self.intact)
+            if self.step == self.release_step and len(ld.driven):
+                self._release_piston(account=True)
+                ld = self.load
+
+    def _release_piston(self, account: bool) -> None:
+        """End the square pulse: the driven columns move freely from now on, keeping
+        their velocity v_p. ``account``: add their kinetic energy ½ m Σ|v|² to the work
+        put in (the drive gave it them; the energy balance counts only free particles),
+        which a state restored from a checkpoint already holds."""
+        d = self.load.driven
+        if account:
+            self.acc[ki.ACC_WORK] += 0.5 * self.net.mass_kg * float(np.sum(self.v[d] ** 2))
+        self.load = dataclasses.replace(
+            self.load, driven=np.zeros(0, np.int64), v_drive=np.zeros(2)
+        )
+        self.not_driven[:] = True
+        self._driven_mask[:] = 0
 
     @property
     def time_s(self) -> float:
@@ -417,6 +442,9 @@ class Simulation:
         for name in STATE_ARRAYS:
             getattr(self, name)[...] = st[name]
         self.step = int(st["step"])
+        if self.release_step is not None and self.step >= self.release_step:
+            if len(self.load.driven):
+                self._release_piston(account=False)
         if "pairs_cand" not in st:
             self._pairs_for(self.intact)
             return

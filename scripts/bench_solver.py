@@ -84,6 +84,7 @@ def scene_config(scene: str, n: float):
     v = 300 if scene == "porous_damaged" else 10
     # the scene as it stood for the figures in the README: no trap, free end, dt 0.2 x
     sets += ["loading.trap_length_m=0", 'loading.right_boundary="free"', "run.dt_safety=0.2"]
+    sets += ["loading.kind=flyer", "loading.pulse_duration_s=0"]  # the config's is a pulse
     return load_config(PZT, [*sets, f"loading.velocity_m_s={v}"])
 
 

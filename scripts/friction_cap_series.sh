@@ -35,7 +35,9 @@ run_one() {
         --set voids.porosity=0.0245 --set voids.tolerance=0.02 \
         --set run.duration_s=2e-7 --set output.frame_interval_s=5e-8 \
         --set run.dt_safety="$dt" --set contact.friction_cap_time="$cap" \
-        --set contact.friction="$mu" >"$OUT/$name.log" 2>&1
+        --set contact.friction="$mu" \
+        --set loading.kind=flyer --set loading.pulse_duration_s=0 \
+        --set loading.velocity_m_s=300 >"$OUT/$name.log" 2>&1
 }
 
 mkdir -p "$OUT"

@@ -97,6 +97,8 @@ def base_sets(args) -> tuple[list[str], float]:
         config, length = ROOT / "configs" / "pzt_9p3.toml", 1.6e-3
         sets = [f"lattice.width_m={args.width:g}", f"run.duration_s={args.duration:g}"]
         sets += [f"loading.flyer_thickness_m={args.flyer:g}", "voids.tolerance=0.006"]
+        # the 300 m/s dense flyer these figures were made with (the config: its pulse)
+        sets += ["loading.kind=flyer", "loading.pulse_duration_s=0", "loading.velocity_m_s=300"]
         sets += ["run.dt_safety=0.2"]  # the finest step, whatever the shipped config uses
     # a trap the wave cannot cross and come back from inside the run
     trap = max(0.0, (c_l * args.duration - length) / 2) + 20e-6

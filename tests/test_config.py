@@ -38,6 +38,21 @@ def test_shipped_configs_load(name):
     assert cfg.name == name
 
 
+@pytest.mark.parametrize("name", ["pzt_0p5", "pzt_5", "pzt_9p3", "pzt_12"])
+def test_shipped_pulse_is_the_half_mm_same_material_flyers(name):
+    """u_p = v_f / 2 for 2 d_f / c_L (MODEL.md §6), v_f = 300 m/s, d_f = 0.5 mm: the
+    config's comments and the README's Reproduction rows rest on these numbers."""
+    from lsmshock.loading import wave_speeds
+
+    cfg = load_config(ROOT / "configs" / f"{name}.toml")
+    c_l, _ = wave_speeds(cfg)
+    assert cfg.loading.kind == "piston"
+    assert cfg.loading.velocity_m_s == 300.0 / 2
+    assert cfg.loading.pulse_duration_s == pytest.approx(2 * 0.5e-3 / c_l, rel=1e-3)
+    rho = cfg.material.density_kg_m3
+    assert rho * c_l * cfg.loading.velocity_m_s == pytest.approx(5.41e9, rel=1e-3)
+
+
 def test_unknown_key_names_path_and_nearest(tmp_path):
     p = problems(write(tmp_path, "[voids]\nporosty = 0.1\n"))
     assert "voids.porosty" in p

@@ -82,8 +82,9 @@ def profiles_figure(profiles, times_s: Sequence[float]) -> Figure:
 def fronts_figure(fronts, waves: dict | None) -> Figure:
     """Left: x–t diagram of the elastic precursor and the deformation wave (measured points,
     fitted lines x = x0 + c t with their speeds, the point where the deformation wave
-    vanishes). Right: the amplitudes behind them (HEL, Hugoniot stress, peak, GPa) and
-    the Hugoniot particle velocity (m/s, twin axis)."""
+    vanishes), and the front of the severely fractured state found in the damage
+    (``analysis.sfs_front``, where it stops). Right: the amplitudes behind them (HEL,
+    Hugoniot stress, peak, GPa) and the Hugoniot particle velocity (m/s, twin axis)."""
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12, 4.8), layout="constrained")
     ax.set_xlabel("front position x (mm)")
     ax.set_ylabel("time t (ns)")
@@ -108,6 +109,17 @@ def fronts_figure(fronts, waves: dict | None) -> Figure:
         t_end = number(waves, "deformation_vanish_time_s") if wave == "deformation" else None
         tt = np.array([t[ok].min(), t_end if t_end is not None else t[ok].max()])
         ax.plot((x0 + c * tt) * MM, tt * NS, "-", color=colour, lw=1, label=f"fit {c:.0f} m/s")
+    xs = column(fronts, "sfs_front_x0_m")
+    ok = np.isfinite(xs) & np.isfinite(t)
+    if ok.any() and (xs[ok] > 0).any():
+        drawn = True
+        c = number(waves, "sfs_speed_m_s")
+        label = "SFS front (damage, initial x)" + (f", {c:.0f} m/s" if c is not None else "")
+        ax.plot(xs[ok] * MM, t[ok] * NS, "-", color="C1", lw=1.5, label=label)
+        ts, xs_stop = number(waves, "sfs_stop_time_s"), number(waves, "sfs_stop_x0_m")
+        if ts is not None and xs_stop is not None:
+            label = f"SFS front stops\n({xs_stop * MM:.2f} mm, {ts * NS:.0f} ns)"
+            ax.plot(xs_stop * MM, ts * NS, "D", ms=8, color="C1", mec="k", label=label)
     tv, xv = number(waves, "deformation_vanish_time_s"), number(waves, "deformation_vanish_x_m")
     if tv is not None and xv is not None:
         drawn = True

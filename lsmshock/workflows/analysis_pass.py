@@ -193,7 +193,9 @@ def stream(path: Path, st: RunStatic, say, export) -> dict:
     rims = vds.rim_particles(st.x0, centres0, diam, W, 3 * l, mask=st.in_sample)
     gx = gauge_positions(st.cfg, L)
     members = gauges.gauge_members(st.x0, st.region, gx, a.gauge_half_width_m)
+    sfs_edges = profiles.profile_edges(0.0, L, a.sfs_bin_m)
     out: dict = {"t": [], "sxx": [], "vx": [], "ux": [], "profiles": [], "cracks": []}
+    out.update(sfs_edges=sfs_edges, sfs_damage=[])
     out["gauges"] = []
     out.update(collapse_history=[], maps=[], ratio0=None, times=times, x_bins=None)
     for k, (step, t, fr) in enumerate(iter_frames(path / "frames.h5", FRAME_FIELDS)):
@@ -214,6 +216,9 @@ def stream(path: Path, st: RunStatic, say, export) -> dict:
         out["ux"].append(prof["ux_m"])
         out["profiles"].append(
             pd.DataFrame({"time_s": t, **{c: prof[c] for c in PROFILE_COLUMNS[1:]}})
+        )
+        out["sfs_damage"].append(
+            dmg.damage_by_segment(st.x0[:, 0], damage, sfs_edges, mask=st.in_sample)
         )
         cracks = dmg.crack_counts(st.neighbour, st.intact0, state, st.slot_class, st.in_sample)
         every = dmg.crack_counts(st.neighbour, st.intact0, state, st.slot_class)

@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 
 from lsmshock.analysis import damage as dmg
-from lsmshock.analysis import fronts
+from lsmshock.analysis import fronts, sfs_front
 from lsmshock.analysis import voids as vds
 from lsmshock.config import Config
 from lsmshock.io.outdir import atomic_path, write_json
@@ -126,6 +126,17 @@ def analyze(path: Path, cfg: Config, say=lambda m: None, export=None) -> Analysi
         **_front_options(cfg),
     )
     waves["deformation_vanish_x0_m"] = _initial_x(waves["deformation_vanish_x_m"], table, col)
+    sfs_table, sfs = sfs_front.analyze_sfs(
+        np.array(col["t"]),
+        np.array(col["sfs_damage"]),
+        col["sfs_edges"],
+        level=a.sfs_damage_level,
+        smoothing_m=a.sfs_smoothing_m,
+        stall_m=a.sfs_stall_m,
+        sample_length_m=L,
+    )
+    table["sfs_front_x0_m"] = sfs_table["sfs_front_x0_m"]
+    waves.update(sfs)
     pos, damage, labels, sizes, centres, ratio, flags = col["final"]
     seg = segment_edges(L, a.segment_m)
     x0s = st.x0[:, 0]
@@ -141,6 +152,10 @@ def analyze(path: Path, cfg: Config, say=lambda m: None, export=None) -> Analysi
         else None
     )
     boundary = shield["shield_boundary_x_m"]
+    stop = sfs["sfs_stop_x0_m"]
+    shield["boundary_minus_sfs_stop_m"] = (
+        None if boundary is None or stop is None else float(boundary - stop)
+    )
     dmg_in, dmg_sh = vds.region_damage(
         x0s, damage, np.nan if boundary is None else boundary, st.in_sample
     )
