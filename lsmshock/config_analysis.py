@@ -67,6 +67,13 @@ class Analysis:
         unit="m",
         gt=0,
     )
+    sfs_gap_m: float = key(
+        1e-4,
+        "the SFS region runs on across dips below sfs_damage_level shorter than this (two "
+        "void diameters); a longer stretch ends it",
+        unit="m",
+        gt=0,
+    )
     sfs_stall_m: float = key(
         5e-5,
         "the SFS front has stopped at the first frame after which it never gets further "

@@ -120,7 +120,7 @@ def test_analysis_directory_contract(flyer_runs):
             "free_area_ratio_final",
             "collapsed",
         ],
-        "fronts.csv": ["time_s", "precursor_x_m", "deformation_x_m"],
+        "fronts.csv": ["time_s", "precursor_x_m", "deformation_x_m", "sfs_front_x0_m"],
         "cracks.csv": ["time_s", "broken_bonds", "transgranular", "intergranular", "n_fragments"],
     }.items():
         assert set(cols) <= set(pd.read_csv(a / name).columns), name
@@ -133,6 +133,7 @@ def test_analysis_directory_contract(flyer_runs):
         "shielded_region_mean_damage",
         "n_voids",
         "n_collapsed",
+        "boundary_minus_sfs_stop_m",
     ):
         assert k in summary
     waves = json.loads((a / "waves.json").read_text())
@@ -143,6 +144,9 @@ def test_analysis_directory_contract(flyer_runs):
         "hugoniot_stress_pa",
         "deformation_vanish_time_s",
         "deformation_vanish_x_m",
+        "sfs_stop_x0_m",
+        "sfs_stop_time_s",
+        "sfs_speed_m_s",
     ):
         assert k in waves
     voids = pd.read_csv(a / "voids.csv")

@@ -11,9 +11,12 @@ behind it carries little virial stress), but it shows in the damage. So here:
   ``bin_m``) in frame k, smoothed by a centred running mean over ``smoothing_m`` (an odd
   number of bins; a void diameter, 50 µm, by default: a collapsed void is one step of the
   front, not a spike ahead of it).
-- The front x_s(t_k) is the rear edge of the run of bins from the impact face in which
-  D_k ≥ ``level`` (0 when the first bin is below it). A patch of damage ahead of the run
-  (a void collapsing on its own) joins the front only when the bins between fill in.
+- The front x_s(t_k) is the rear edge of the last bin with D_k ≥ ``level`` that is
+  reached from the impact face without crossing ``gap_m`` or more of bins below the
+  level (0 when there is none): a dip shorter than the gap (a pocket of grains that held,
+  a thin, less damaged layer at the face itself) is part of the damaged region, while a
+  patch of damage further ahead (a void collapsing on its own) joins the front only when
+  the bins between fill in.
 - The front has stopped at frame k when it never again gets more than ``stall_m`` past
   x_s(t_k): the stop time t_v is the first such frame's time, the stop position x_v =
   x_s(t_v). It reached the rear instead when x_s ≥ L − ``rear_margin_m`` in some frame.
@@ -45,14 +48,17 @@ def smooth(profile: np.ndarray, bins: int) -> np.ndarray:
         return np.where(den > 0, num / den, np.nan)
 
 
-def front_position(smoothed: np.ndarray, edges: np.ndarray, level: float) -> float:
-    """Rear edge (m) of the run of bins from the first in which ``smoothed`` ≥ ``level``;
-    edges (nbins + 1,) the bin edges in initial x. 0 when the first bin is below."""
-    below = ~(np.asarray(smoothed) >= level)  # NaN counts as below
-    if below[0]:
+def front_position(
+    smoothed: np.ndarray, edges: np.ndarray, level: float, gap_bins: int = 1
+) -> float:
+    """Rear edge (m) of the last bin with ``smoothed`` ≥ ``level`` reached from the first
+    bin without crossing ``gap_bins`` or more consecutive bins below the level; edges
+    (nbins + 1,) the bin edges in initial x. ``edges[0]`` when there is none."""
+    above = np.flatnonzero(np.asarray(smoothed) >= level)  # NaN counts as below
+    if not len(above) or above[0] >= gap_bins:
         return float(edges[0])
-    stop = np.flatnonzero(below)
-    last = stop[0] - 1 if len(stop) else len(below) - 1
+    jumps = np.flatnonzero(np.diff(above) - 1 >= gap_bins)
+    last = above[jumps[0]] if len(jumps) else above[-1]
     return float(edges[last + 1])
 
 
@@ -96,6 +102,7 @@ def analyze_sfs(
     *,
     level: float,
     smoothing_m: float,
+    gap_m: float,
     stall_m: float,
     sample_length_m: float,
     rear_margin_m: float = 20e-6,
@@ -103,8 +110,12 @@ def analyze_sfs(
     """(table, summary) from damage profiles (nframes, nbins) on ``edges`` (initial x, m)."""
     bin_m = float(edges[1] - edges[0])
     bins = max(1, round(smoothing_m / bin_m))
+    gap = max(1, round(gap_m / bin_m))
     x = np.array(
-        [front_position(smooth(d, bins), edges, level) for d in np.atleast_2d(damage_profiles)]
+        [
+            front_position(smooth(d, bins), edges, level, gap)
+            for d in np.atleast_2d(damage_profiles)
+        ]
     )
     table = {"time_s": np.asarray(times_s, dtype=np.float64), "sfs_front_x0_m": x}
     summary = track(

@@ -132,6 +132,7 @@ def analyze(path: Path, cfg: Config, say=lambda m: None, export=None) -> Analysi
         col["sfs_edges"],
         level=a.sfs_damage_level,
         smoothing_m=a.sfs_smoothing_m,
+        gap_m=a.sfs_gap_m,
         stall_m=a.sfs_stall_m,
         sample_length_m=L,
     )
