@@ -53,7 +53,8 @@ class Analysis:
     sfs_damage_level: float = key(
         0.2,
         "the severely fractured state's front (the deformation wave, tracked by damage): "
-        "the rear edge of the run of bins from the impact face at this mean damage or more",
+        "the rear edge of the mean damage at this level or more, reached from the impact "
+        "face across dips shorter than sfs_gap_m",
         gt=0,
         lt=1,
     )

@@ -33,8 +33,6 @@ from __future__ import annotations
 
 import numpy as np
 
-SFS_COLUMNS = ("time_s", "sfs_front_x0_m")
-
 
 def smooth(profile: np.ndarray, bins: int) -> np.ndarray:
     """Centred running mean over ``bins`` (odd) bins; NaN bins (empty) are left out, and
@@ -112,10 +110,7 @@ def analyze_sfs(
     bins = max(1, round(smoothing_m / bin_m))
     gap = max(1, round(gap_m / bin_m))
     x = np.array(
-        [
-            front_position(smooth(d, bins), edges, level, gap)
-            for d in np.atleast_2d(damage_profiles)
-        ]
+        [front_position(smooth(d, bins), edges, level, gap) for d in np.atleast_2d(damage_profiles)]
     )
     table = {"time_s": np.asarray(times_s, dtype=np.float64), "sfs_front_x0_m": x}
     summary = track(
