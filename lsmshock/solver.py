@@ -442,9 +442,9 @@ class Simulation:
         for name in STATE_ARRAYS:
             getattr(self, name)[...] = st[name]
         self.step = int(st["step"])
-        if self.release_step is not None and self.step >= self.release_step:
-            if len(self.load.driven):
-                self._release_piston(account=False)
+        released = self.release_step is not None and self.step >= self.release_step
+        if released and len(self.load.driven):  # the checkpoint's work already counts it
+            self._release_piston(account=False)
         if "pairs_cand" not in st:
             self._pairs_for(self.intact)
             return
