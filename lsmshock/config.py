@@ -133,7 +133,11 @@ class Model:
 
 @dataclass(frozen=True)
 class Loading:
-    kind: Literal["piston", "flyer"] = key("piston", "a driven piston or a flyer impact")
+    kind: Literal["piston", "flyer", "pressure"] = key(
+        "piston",
+        "a piston driven at a velocity, a flyer impact, or a pressure on the face: the "
+        "piston columns pushed by a stress (a fixed impulse, whatever the face does)",
+    )
     piston_columns: int = key(
         2, "lattice columns of the piston, left of the sample and bonded to it", ge=1, le=1000
     )
@@ -147,13 +151,21 @@ class Loading:
     velocity_m_s: float = key(
         100.0, "piston velocity v_p, or flyer impact velocity v_f", unit="m/s", ge=0, le=1e4
     )
+    pressure_pa: float = key(
+        0.0,
+        "compressive stress on the piston columns (kind = pressure): elastic response "
+        "u_p = p / (rho c_L); 5.41e9 is a same-material flyer at 300 m/s (MODEL.md §6)",
+        unit="Pa",
+        ge=0,
+        le=1e12,
+    )
     right_boundary: Literal["free", "absorbing"] = key(
         "free", "right end: free, or an impedance-matched dashpot (rho c_L, rho c_T per area)"
     )
     pulse_duration_s: float = key(
         0.0,
-        "time the piston is driven (kind = piston); after it the piston columns move "
-        "freely and the face unloads: a square pulse of u_p = v_p (MODEL.md §6; v_f / 2 "
+        "time the piston is driven (kind = piston or pressure); after it the piston "
+        "columns move freely and the face unloads: a square pulse (MODEL.md §6; v_f / 2 "
         "for 2 d_f / c_L is a same-material flyer's pulse). 0: driven for the whole run",
         unit="s",
         ge=0,
@@ -319,17 +331,47 @@ def check_consistency(cfg: Config) -> list[tuple[str, str]]:
                 f"{cfg.contact.skin:g}",
             )
         )
-    if cfg.loading.pulse_duration_s > 0 and cfg.loading.kind != "piston":
+    problems += _check_loading(cfg.loading)
+    problems += _check_voids(cfg)
+    problems += check_analysis(cfg.analysis)
+    return problems
+
+
+def _check_loading(ld: Loading) -> list[tuple[str, str]]:
+    problems: list[tuple[str, str]] = []
+    if ld.pulse_duration_s > 0 and ld.kind == "flyer":
         problems.append(
             (
                 "loading.pulse_duration_s",
-                f"got {cfg.loading.pulse_duration_s:g} s with loading.kind = "
-                f'"{cfg.loading.kind}"; a square pulse needs kind = "piston" (a flyer\'s '
-                "pulse ends by itself), or 0",
+                f'got {ld.pulse_duration_s:g} s with loading.kind = "flyer"; a square pulse '
+                'needs kind = "piston" or "pressure" (a flyer\'s pulse ends by itself), or 0',
             )
         )
-    problems += _check_voids(cfg)
-    problems += check_analysis(cfg.analysis)
+    if ld.kind == "pressure":
+        if ld.pressure_pa <= 0:
+            problems.append(
+                (
+                    "loading.pressure_pa",
+                    f'got {ld.pressure_pa:g} Pa with loading.kind = "pressure"; must be > 0 '
+                    "(and <= 1e12)",
+                )
+            )
+        if ld.piston_direction != "x":
+            problems.append(
+                (
+                    "loading.piston_direction",
+                    f'got "{ld.piston_direction}" with loading.kind = "pressure"; a pressure '
+                    'pushes along x: use "x"',
+                )
+            )
+    elif ld.pressure_pa > 0:
+        problems.append(
+            (
+                "loading.pressure_pa",
+                f'got {ld.pressure_pa:g} Pa with loading.kind = "{ld.kind}"; it applies to '
+                'kind = "pressure" only: leave it 0 (use loading.velocity_m_s)',
+            )
+        )
     return problems
 
 

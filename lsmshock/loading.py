@@ -3,6 +3,10 @@
 - Piston (MODEL.md §6): the piston columns are driven at (v_p, 0); behind an elastic
   front σ_xx = ρ c_L v_p. With ``loading.piston_direction = "y"`` they are driven at
   (0, v_p) instead: a transverse piston, whose shear front runs along x at c_T.
+- Pressure: the piston columns move as one plate along x (mass M, the columns' mass),
+  pushed by the stress p on the face, M dV/dt = p W t + F_x, F_x the sample's force on
+  the plate: an impulse p W t τ per pulse τ whatever the face does (a velocity piston
+  gives less where the face gives way). Elastic response u_p = p / (ρ c_L).
 - Flyer: the flyer region starts at (v_f, 0); it meets the sample by contact.
 - Momentum trap: a region behind the sample, contact only (built with the sample).
 - Absorbing right end: a dashpot on the last column, c = ρ c h t per particle (c = c_L
@@ -32,6 +36,7 @@ class Loading:
     dashpot_c: np.ndarray  # (2,) N s/m, along x and y
     rear: np.ndarray  # (r,) int64 the sample's last column (rear free surface)
     impactor: np.ndarray  # (p,) int64 piston or flyer particles (their force is reported)
+    push_n: float = 0.0  # x force p W t on the driven plate (kind = pressure), N
 
 
 def wave_speeds(cfg: Config) -> tuple[float, float]:
@@ -45,11 +50,17 @@ def build_loading(sample: Sample, cfg: Config) -> Loading:
     ld = cfg.loading
     n = sample.n_particles
     v0 = np.zeros((n, 2))
+    push_n = 0.0
     if ld.kind == "piston":
         driven = np.flatnonzero(sample.region == REGION_PISTON)
         v = ld.velocity_m_s
         v_drive = np.array([v, 0.0] if ld.piston_direction == "x" else [0.0, v])
         impactor = driven
+    elif ld.kind == "pressure":
+        driven = np.flatnonzero(sample.region == REGION_PISTON)
+        v_drive = np.zeros(2)  # the plate's velocity, stepped by the solver
+        impactor = driven
+        push_n = ld.pressure_pa * sample.width_m * sample.thickness_m
     else:
         driven = np.zeros(0, np.int64)
         v_drive = np.zeros(2)
@@ -73,4 +84,5 @@ def build_loading(sample: Sample, cfg: Config) -> Loading:
         dashpot_c=dashpot_c,
         rear=rear.astype(np.int64),
         impactor=impactor.astype(np.int64),
+        push_n=push_n,
     )

@@ -82,8 +82,12 @@ class Simulation:
         self._driven_mask = (~self.not_driven).astype(np.uint8)
         self.kinetic0_j = self.kinetic_energy()
         ld = cfg.loading
+        # a pressure-driven plate steps its own velocity: 1 / its mass (0: a velocity piston)
+        self._drive_inv_mass = 0.0
+        if ld.kind == "pressure" and len(self.load.driven):
+            self._drive_inv_mass = 1.0 / (net.mass_kg * len(self.load.driven))
         self.release_step: int | None = None  # the piston of a square pulse goes free
-        if ld.kind == "piston" and ld.pulse_duration_s > 0 and len(self.load.driven):
+        if ld.kind != "flyer" and ld.pulse_duration_s > 0 and len(self.load.driven):
             self.release_step = max(1, round(ld.pulse_duration_s / self.dt_s))
         c = cfg.contact
         self._skin_m = (c.skin * net.spacing_m, c.fast_skin * net.spacing_m)
@@ -225,6 +229,8 @@ class Simulation:
                 ld.driven,
                 self._driven_mask,
                 ld.v_drive,
+                ld.push_n,
+                self._drive_inv_mass,
                 ld.dashpot,
                 ld.dashpot_c,
                 self.cand,
@@ -259,15 +265,16 @@ class Simulation:
 
     def _release_piston(self, account: bool) -> None:
         """End the square pulse: the driven columns move freely from now on, keeping
-        their velocity v_p. ``account``: add their kinetic energy ½ m Σ|v|² to the work
-        put in (the drive gave it them; the energy balance counts only free particles),
-        which a state restored from a checkpoint already holds."""
+        their velocity (v_p, or the plate's). ``account``: add their kinetic energy
+        ½ m Σ|v|² to the work put in (the drive gave it them; the energy balance counts
+        only free particles), which a state restored from a checkpoint already holds."""
         d = self.load.driven
         if account:
             self.acc[ki.ACC_WORK] += 0.5 * self.net.mass_kg * float(np.sum(self.v[d] ** 2))
         self.load = dataclasses.replace(
-            self.load, driven=np.zeros(0, np.int64), v_drive=np.zeros(2)
+            self.load, driven=np.zeros(0, np.int64), v_drive=np.zeros(2), push_n=0.0
         )
+        self._drive_inv_mass = 0.0
         self.not_driven[:] = True
         self._driven_mask[:] = 0
 
@@ -445,6 +452,8 @@ class Simulation:
         released = self.release_step is not None and self.step >= self.release_step
         if released and len(self.load.driven):  # the checkpoint's work already counts it
             self._release_piston(account=False)
+        elif self._drive_inv_mass > 0:  # the pressure plate's velocity is its particles'
+            self.load.v_drive[:] = self.v[self.load.driven[0]]
         if "pairs_cand" not in st:
             self._pairs_for(self.intact)
             return

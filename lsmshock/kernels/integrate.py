@@ -2,7 +2,9 @@
 
 Order of one step (MODEL.md §7), with h = Δt / 2m:
 
-1. v ← v + h f;  driven particles: v ← v_drive;  u ← u + Δt v
+1. v ← v + h f;  driven particles: v ← v_drive;  u ← u + Δt v (a pressure-driven plate
+   first kicks its own velocity: V ← V + (Δt / 2M)(p W t + F_x), ``push`` = p W t,
+   ``drive_inv_mass`` = 1/M, 0 for a velocity piston)
 2. f ← bond forces (fracture check inside) + contact between the ends of broken bonds
    (from the slot table) + contact of other candidate pairs (pair list; the few fast
    candidates searched afresh, kernels/fast_contact.py) + dashpot −c v
@@ -137,6 +139,8 @@ def run_steps(
     driven,
     driven_mask,
     v_drive,
+    push,
+    drive_inv_mass,
     dash_idx,
     dash_c,
     cand,
@@ -168,12 +172,15 @@ def run_steps(
 ):
     """Advance up to ``nsteps`` steps in place; returns (steps done, stop reason)."""
     h = 0.5 * dt / mass
+    h_plate = 0.5 * dt * drive_inv_mass
     has_contact = cand.shape[0] > 0
     reason = STOP_DONE
     done = nsteps
+    v_drive[0] += h_plate * (push + acc[ACC_DRIVE_FX])
     kick_drift(u, v, f, h, dt, driven_mask, v_drive, u_tiny, v_tiny)
     for step in range(nsteps):
         if step > 0:
+            v_drive[0] += 2.0 * h_plate * (push + acc[ACC_DRIVE_FX])
             kick_drift(u, v, f, 2.0 * h, dt, driven_mask, v_drive, u_tiny, v_tiny)
         bond_forces(u, nbr, tri, intact, thr2, uniform_thr, blocks, knks, dirs, f)
         acc[ACC_FRICTION] += dt * slot_contacts(
@@ -244,6 +251,7 @@ def run_steps(
         fx, fy = _drive_force(f, driven)
         mean_fx = 0.5 * (acc[ACC_DRIVE_FX] + fx)  # trapezoid over the step
         mean_fy = 0.5 * (acc[ACC_DRIVE_FY] + fy)
+        # v_drive is the drift velocity V(n+½) of the step (constant for a piston)
         acc[ACC_WORK] -= (mean_fx * v_drive[0] + mean_fy * v_drive[1]) * dt
         acc[ACC_IMPULSE_X] -= mean_fx * dt
         acc[ACC_IMPULSE_Y] -= mean_fy * dt
@@ -258,6 +266,7 @@ def run_steps(
         if has_contact and max_drift_ratio2(x0, u, cand, ref, half_skin2) > 1.0:
             reason, done = STOP_REBUILD, step + 1
             break
+    v_drive[0] += h_plate * (push + acc[ACC_DRIVE_FX])
     kick(v, f, h, driven_mask, v_drive)
     acc[ACC_BROKEN_SLOTS] = count_broken_slots(intact0, intact)
     return done, reason

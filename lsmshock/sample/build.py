@@ -146,7 +146,7 @@ def build_sample(
     n_rows = rows_for_width(lat.width_m, l)
     n_sample = max(2, round(lat.length_m / l))
     columns = []
-    if ld.kind == "piston":
+    if ld.kind in ("piston", "pressure"):
         columns.append((REGION_PISTON, ld.piston_columns))
     else:
         columns.append((REGION_FLYER, max(1, round(ld.flyer_thickness_m / l))))
