@@ -124,13 +124,6 @@ class Fracture:
         gt=0,
         le=30,
     )
-    drop_broken_elements: bool = key(
-        False,
-        "a break also removes the bond's two FE triangles from the blocks of their other "
-        "bonds (a bond left with none breaks too), so the network stays the FE assembly "
-        "of the whole triangles: forces sum to zero through fracture; false: blocks fixed "
-        "at the start, and a broken void-rim element leaves a net force (MODEL.md §3a)",
-    )
 
 
 @dataclass(frozen=True)

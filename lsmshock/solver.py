@@ -74,10 +74,6 @@ class Simulation:
         self.v[self.load.driven] = self.load.v_drive
         self.f = np.zeros((n, 2))
         self.intact = net.intact0.copy()
-        # the tri-mask the kernels read: the triangles still whole when a break drops
-        # its elements (fracture.drop_broken_elements), else the one fixed at the start
-        self._drop_elements = cfg.fracture.drop_broken_elements
-        self.tri = net.tri_mask.copy() if self._drop_elements else net.tri_mask
         self.acc = np.zeros(ki.N_ACC)
         self.slot_power = np.zeros(n)  # friction power / contact energy of broken bonds
         self.slot_energy = np.zeros(n)
@@ -222,9 +218,7 @@ class Simulation:
                 self.v,
                 self.f,
                 n.neighbour,
-                self.tri,
                 n.tri_mask,
-                self._drop_elements,
                 self.intact,
                 n.intact0,
                 self._thr2,
@@ -303,7 +297,7 @@ class Simulation:
         scratch = self.intact.copy()
         thr = np.full((1, 1), np.inf)
         kb.bond_forces(
-            self.u, n.neighbour, self.tri, scratch, thr, True, n.blocks, n.knks, n.directions, f
+            self.u, n.neighbour, n.tri_mask, scratch, thr, True, n.blocks, n.knks, n.directions, f
         )
         return f
 
@@ -315,7 +309,7 @@ class Simulation:
             on = ((self.intact >> k) & 1).astype(bool)
             j = n.neighbour[on, k]
             d = self.u[j] - self.u[on]
-            out[on, k] = np.einsum("pab,pb->pa", n.blocks[k, self.tri[on, k]], d)
+            out[on, k] = np.einsum("pab,pb->pa", n.blocks[k, n.tri_mask[on, k]], d)
         return out
 
     def elastic_energy(self) -> float:
@@ -323,7 +317,7 @@ class Simulation:
         contact energy ½ kn (l − r)²."""
         n = self.net
         per = np.empty(n.n)
-        kb.bond_energy(self.u, n.neighbour, self.tri, self.intact, n.blocks, per)
+        kb.bond_energy(self.u, n.neighbour, n.tri_mask, self.intact, n.blocks, per)
         e = float(np.sum(per))
         return e + float(self.cenergy.sum()) + float(self.slot_energy.sum())
 
@@ -348,7 +342,7 @@ class Simulation:
         n = self.net
         w = np.zeros((n.n, 3))
         kb.bond_virial(
-            self.u, n.neighbour, self.tri, self.intact, n.blocks, n.directions, n.spacing_m, w
+            self.u, n.neighbour, n.tri_mask, self.intact, n.blocks, n.directions, n.spacing_m, w
         )
         if len(self.cand):
             self._contact_into(np.zeros_like(self.u), virial=True)
@@ -455,8 +449,6 @@ class Simulation:
         for name in STATE_ARRAYS:
             getattr(self, name)[...] = st[name]
         self.step = int(st["step"])
-        if self._drop_elements:  # between steps the whole triangles follow from intact
-            kb.whole_triangles(self.net.neighbour, self.net.tri_mask, self.intact, self.tri)
         released = self.release_step is not None and self.step >= self.release_step
         if released and len(self.load.driven):  # the checkpoint's work already counts it
             self._release_piston(account=False)

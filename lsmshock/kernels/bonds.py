@@ -25,10 +25,8 @@ from lsmshock.kernels import njit
 @njit(parallel=True, contract=True)
 def bond_forces(u, nbr, tri, intact, thr2, uniform_thr, blocks, knks, dirs, f):
     """Write bond forces into ``f`` (n, 2); clear the ``intact`` bits of bonds that break.
-    ``thr2``: twice the thresholds, 2 U_s (J), per slot (n, 6) or (1, 1) if uniform.
-    Returns the number of slots cleared (2 per broken bond)."""
+    ``thr2``: twice the thresholds, 2 U_s (J), per slot (n, 6) or (1, 1) if uniform."""
     n = u.shape[0]
-    cleared = 0
     for i in prange(n):
         fx = 0.0
         fy = 0.0
@@ -50,52 +48,12 @@ def bond_forces(u, nbr, tri, intact, thr2, uniform_thr, blocks, knks, dirs, f):
                 t2 = thr2[0, 0] if uniform_thr else thr2[i, k]
                 if energy2 >= t2:
                     bits &= ~np.uint8(1 << k)
-                    cleared += 1
                 else:
                     fx += blocks[k, m, 0, 0] * dx + blocks[k, m, 0, 1] * dy
                     fy += blocks[k, m, 1, 0] * dx + blocks[k, m, 1, 1] * dy
         f[i, 0] = fx
         f[i, 1] = fy
         intact[i] = bits
-    return cleared
-
-
-@njit(parallel=True)
-def whole_triangles(nbr, tri0, intact, tri):
-    """Tri-mask of the triangles still whole: the left one (i, n_k, n_{k+1}) of slot k
-    counts while slots k and k + 1 of i and slot k + 2 of n_k are intact, the right one
-    (i, n_{k−1}, n_k) while slots k, k − 1 of i and k − 2 of n_k are (network.py builds
-    ``tri0`` by the same rule from the bonds at the start). Reads ``intact``, writes
-    ``tri``; the two ends of a bond see the same two triangles."""
-    for i in prange(nbr.shape[0]):
-        bits = intact[i]
-        for k in range(6):
-            m = np.uint8(0)
-            if (bits >> k) & 1:
-                j = nbr[i, k]
-                bj = intact[j]
-                t0 = tri0[i, k]
-                if (t0 & 1) and (bits >> ((k + 1) % 6)) & 1 and (bj >> ((k + 2) % 6)) & 1:
-                    m |= np.uint8(1)
-                if (t0 & 2) and (bits >> ((k + 5) % 6)) & 1 and (bj >> ((k + 4) % 6)) & 1:
-                    m |= np.uint8(2)
-            tri[i, k] = m
-
-
-@njit(parallel=True)
-def drop_bare_bonds(tri, intact):
-    """Clear the slots whose bond has no whole triangle left (no FE stiffness: it is
-    broken); returns the number cleared. Dropping such a bond ends no triangle, since
-    both of its own are gone already."""
-    cleared = 0
-    for i in prange(intact.shape[0]):
-        bits = intact[i]
-        for k in range(6):
-            if (bits >> k) & 1 and tri[i, k] == 0:
-                bits &= ~np.uint8(1 << k)
-                cleared += 1
-        intact[i] = bits
-    return cleared
 
 
 @njit(parallel=True)

@@ -5,9 +5,7 @@ Order of one step (MODEL.md §7), with h = Δt / 2m:
 1. v ← v + h f;  driven particles: v ← v_drive;  u ← u + Δt v (a pressure-driven plate
    first kicks its own velocity: V ← V + (Δt / 2M)(p W t + F_x), ``push`` = p W t,
    ``drive_inv_mass`` = 1/M, 0 for a velocity piston)
-2. f ← bond forces (fracture check inside; with ``drop_elements`` the triangles of the
-   bonds that broke leave the other bonds' blocks, ``tri``, and the forces are redone
-   until no more break) + contact between the ends of broken bonds
+2. f ← bond forces (fracture check inside) + contact between the ends of broken bonds
    (from the slot table) + contact of other candidate pairs (pair list; the few fast
    candidates searched afresh, kernels/fast_contact.py) + dashpot −c v
 3. v ← v + h f;  driven particles: v ← v_drive
@@ -31,12 +29,7 @@ from __future__ import annotations
 from numba import prange
 
 from lsmshock.kernels import njit
-from lsmshock.kernels.bonds import (
-    bond_forces,
-    count_broken_slots,
-    drop_bare_bonds,
-    whole_triangles,
-)
+from lsmshock.kernels.bonds import bond_forces, count_broken_slots
 from lsmshock.kernels.contact import contact_forces, max_drift_ratio2, slot_contacts
 from lsmshock.kernels.fast_contact import fast_contacts
 
@@ -136,8 +129,6 @@ def run_steps(
     f,
     nbr,
     tri,
-    tri0,
-    drop_elements,
     intact,
     intact0,
     thr2,
@@ -191,11 +182,7 @@ def run_steps(
         if step > 0:
             v_drive[0] += 2.0 * h_plate * (push + acc[ACC_DRIVE_FX])
             kick_drift(u, v, f, 2.0 * h, dt, driven_mask, v_drive, u_tiny, v_tiny)
-        cleared = bond_forces(u, nbr, tri, intact, thr2, uniform_thr, blocks, knks, dirs, f)
-        while drop_elements and cleared > 0:  # the forces of the triangles still whole
-            whole_triangles(nbr, tri0, intact, tri)
-            drop_bare_bonds(tri, intact)
-            cleared = bond_forces(u, nbr, tri, intact, thr2, uniform_thr, blocks, knks, dirs, f)
+        bond_forces(u, nbr, tri, intact, thr2, uniform_thr, blocks, knks, dirs, f)
         acc[ACC_FRICTION] += dt * slot_contacts(
             u,
             v,
