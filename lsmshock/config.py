@@ -149,7 +149,11 @@ class Loading:
         0.0, "momentum trap behind the sample (contact only); 0: none", unit="m", ge=0
     )
     velocity_m_s: float = key(
-        100.0, "piston velocity v_p, or flyer impact velocity v_f", unit="m/s", ge=0, le=1e4
+        100.0,
+        "piston velocity v_p, or flyer impact velocity v_f (unused with kind = pressure)",
+        unit="m/s",
+        ge=0,
+        le=1e4,
     )
     pressure_pa: float = key(
         0.0,
