@@ -192,6 +192,20 @@ class Contact:
         gt=0,
         le=1,
     )
+    friction_law: Literal["capped", "spring"] = key(
+        "capped",
+        "friction of the contacts between the ends of broken bonds: capped (the capped "
+        "Coulomb law of every contact, no memory) or spring (a tangential spring "
+        "kt = tangential_stiffness_ratio x kn that sticks up to mu f_n and slips beyond: "
+        "a closed crack holds shear statically; kernels/contact.py). Other contacts keep "
+        "the capped law",
+    )
+    tangential_stiffness_ratio: float = key(
+        0.5,
+        "kt / kn of the spring friction law (friction_law = spring)",
+        gt=0,
+        le=1,
+    )
     skin: float = key(
         0.3,
         "pair-list skin as a fraction of the spacing (list cutoff = l (1 + skin))",

@@ -33,7 +33,7 @@ class TimeStepTooLarge(ValueError):
     """run.dt_s exceeds the stability bound of the network."""
 
 
-STATE_ARRAYS = ("u", "v", "f", "intact", "acc", "slot_energy", "slot_power")
+STATE_ARRAYS = ("u", "v", "f", "intact", "acc", "slot_energy", "slot_power", "stick")
 # the contact pair list, in checkpoints beside STATE_ARRAYS (Simulation.state)
 PAIR_ARRAYS = ("cand", "offsets", "partners", "ref", "half_skin2", "fast")
 # the grid of kernels/fast_contact.py when no candidate is fast (x0, cell, nx, ny, start, order)
@@ -77,6 +77,7 @@ class Simulation:
         self.acc = np.zeros(ki.N_ACC)
         self.slot_power = np.zeros(n)  # friction power / contact energy of broken bonds
         self.slot_energy = np.zeros(n)
+        self.stick = np.zeros((n, 6))  # tangential stretch of the spring friction (m)
         self.not_driven = np.ones(n, bool)
         self.not_driven[self.load.driven] = False
         self._driven_mask = (~self.not_driven).astype(np.uint8)
@@ -93,6 +94,8 @@ class Simulation:
         self._skin_m = (c.skin * net.spacing_m, c.fast_skin * net.spacing_m)
         self._skin_time_s = 2 * c.rebuild_after_steps * self.dt_s
         self._c_cap = net.mass_kg / (12 * cap_time_s)  # friction cap, kernels/contact.py
+        spring = c.friction_law == "spring"
+        self._kt = c.tangential_stiffness_ratio * net.contact_kn if spring else 0.0
         self._thr2 = 2 * net.threshold_j  # 2 U_s, what kernels/bonds.py tests against
         self._u_tiny = 1e-24 * net.spacing_m  # flush-to-zero, kernels/integrate.py
         self._v_tiny = 1e-24 * net.spacing_m / self.dt_s
@@ -254,6 +257,8 @@ class Simulation:
                 self._v_tiny,
                 self.slot_power,
                 self.slot_energy,
+                self.stick,
+                self._kt,
             )
             done += k
             self.step += k
@@ -364,6 +369,10 @@ class Simulation:
             self.slot_energy.copy(),
             w,
             True,
+            self.stick,
+            self._kt,
+            self.dt_s,
+            False,
         )
         return w / (2 * n.area_m2 * n.thickness_m)
 
@@ -447,6 +456,9 @@ class Simulation:
         """Restore ``state()``; a state without the pair list (an older checkpoint) gets
         one built from it."""
         for name in STATE_ARRAYS:
+            if name == "stick" and name not in st:  # a checkpoint from before the key
+                self.stick[...] = 0.0
+                continue
             getattr(self, name)[...] = st[name]
         self.step = int(st["step"])
         released = self.release_step is not None and self.step >= self.release_step

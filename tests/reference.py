@@ -106,3 +106,32 @@ def slot_contacts_ref(u, v, nbr, intact0, intact, dirs, kn, mu, c_cap, spacing):
             if vt > 0:
                 f[i] += min(mu * fn, c_cap * vt) * t / vt
     return f
+
+
+def slot_spring_ref(u, v, nbr, intact0, intact, dirs, kn, mu, spacing, stick, kt, dt):
+    """The spring-slider law of the slot contacts (kernels/contact.py): force on each
+    particle from the partners of its broken bonds, the advanced stretches, and the
+    friction power per particle (half per pair)."""
+    n = len(u)
+    f = np.zeros((n, 2))
+    new = np.zeros_like(stick)
+    power = np.zeros(n)
+    for i in range(n):
+        for k in range(6):
+            if not ((intact0[i] >> k) & 1) or (intact[i] >> k) & 1:
+                continue
+            j = nbr[i, k]
+            r = spacing * dirs[k] + u[j] - u[i]
+            dist = np.hypot(*r)
+            if dist >= spacing:
+                continue  # apart: the stretch is reset
+            nhat = r / dist
+            that = np.array([-nhat[1], nhat[0]])
+            fn = kn * (spacing - dist)
+            ds = (v[j] - v[i]) @ that * dt
+            s = np.clip(stick[i, k] + ds, -mu * fn / kt, mu * fn / kt)
+            new[i, k] = s
+            f[i] += -fn * nhat + kt * s * that
+            s0 = stick[i, k]
+            power[i] += 0.5 * (0.5 * kt * (s0 + s) * ds - 0.5 * kt * (s * s - s0 * s0)) / dt
+    return f, new, power

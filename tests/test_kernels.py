@@ -324,6 +324,10 @@ def test_slot_contacts_match_reference(net_and_sample):
         energy,
         np.zeros((1, 3)),
         False,
+        np.zeros((net.n, 6)),
+        0.0,
+        1e-11,
+        True,
     )
     ref = slot_contacts_ref(
         u, v, net.neighbour, net.intact0, intact, net.directions, kn, mu, cap, net.spacing_m

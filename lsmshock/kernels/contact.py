@@ -302,7 +302,25 @@ def max_drift_ratio2(x0, u, cand, ref, half_skin2):
 
 @njit(parallel=True)
 def slot_contacts(
-    u, v, nbr, intact0, intact, dirs, kn, mu, c_cap, spacing, f, power, energy, virial, want_virial
+    u,
+    v,
+    nbr,
+    intact0,
+    intact,
+    dirs,
+    kn,
+    mu,
+    c_cap,
+    spacing,
+    f,
+    power,
+    energy,
+    virial,
+    want_virial,
+    stick,
+    kt,
+    dt,
+    advance,
 ):
     """Contact between the two ends of every broken bond, from the slot table.
 
@@ -313,39 +331,103 @@ def slot_contacts(
     friction power (W, half per pair) and contact energy (J, half per pair) of each
     particle with a broken bond into ``power`` and ``energy`` (and with ``want_virial``
     Σ_j r_ij ⊗ f_ij as (xx, yy, xy) into ``virial`` (n, 3)); returns the total power.
+
+    Friction: with ``kt`` = 0 the capped law of ``pair_force``. With ``kt`` > 0 a
+    spring-slider with memory (contact.friction_law = "spring"): ``stick[i, k]`` (m) is
+    the tangential spring's stretch s, t̂ = r̂ turned +90°,
+
+        s ← s + (w · t̂) Δt  (``advance``; else s as stored),  s ← clip(s, ± μ f_n / kt),
+        f_i = −f_n r̂ + kt s t̂,   energy ½ kt s² (half per end),
+
+    so a closed crack holds shear up to μ f_n statically, and slips at μ f_n beyond.
+    Dissipation of a step: the work into the spring, ½ kt (s₀ + s) Δs_t (velocity
+    Verlet's mean force times the tangential displacement Δs_t = (w · t̂) Δt), less the
+    change ½ kt (s² − s₀²) of what it stores: zero while it sticks. s = 0 while the
+    ends are apart. Both ends see r, w and t̂ negated, so they keep bitwise-equal s and
+    exert opposite forces. A new contact starts with s = 0: the bond's shear load is not
+    handed over.
     """
     total = 0.0
     for i in prange(u.shape[0]):
         lost = np.int64(intact0[i]) & ~np.int64(intact[i])
         if lost == 0:
             continue
-        fx = 0.0
-        fy = 0.0
-        pw = 0.0
-        en = 0.0
-        for k in range(6):
-            if (lost >> k) & 1:
-                j = nbr[i, k]
-                dx = u[j, 0] - u[i, 0]
-                dy = u[j, 1] - u[i, 1]
-                rx = spacing * dirs[k, 0] + dx
-                ry = spacing * dirs[k, 1] + dy
-                r2 = rx * rx + ry * ry
-                if r2 < spacing * spacing and r2 > 0.0:
-                    wx = v[j, 0] - v[i, 0]
-                    wy = v[j, 1] - v[i, 1]
-                    px, py, pp, pe = pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing)
-                    pw += 0.5 * pp  # each pair is seen from both ends
-                    en += 0.5 * pe
-                    fx += px
-                    fy += py
-                    if want_virial:
-                        virial[i, 0] += rx * px
-                        virial[i, 1] += ry * py
-                        virial[i, 2] += 0.5 * (rx * py + ry * px)
+        fx, fy, pw, en = _slot_particle(
+            i, lost, u, v, nbr, dirs, kn, mu, c_cap, spacing, virial, want_virial, stick, kt,
+            dt, advance,
+        )  # fmt: skip
         f[i, 0] += fx
         f[i, 1] += fy
         power[i] = pw
         energy[i] = en
         total += pw
     return total
+
+
+@njit()
+def _slot_particle(
+    i, lost, u, v, nbr, dirs, kn, mu, c_cap, spacing, virial, want_virial, stick, kt, dt, advance
+):
+    """Force (fx, fy), friction power and contact energy of particle i's broken slots
+    ``lost`` (``slot_contacts``)."""
+    fx = 0.0
+    fy = 0.0
+    pw = 0.0
+    en = 0.0
+    for k in range(6):
+        if (lost >> k) & 1:
+            j = nbr[i, k]
+            dx = u[j, 0] - u[i, 0]
+            dy = u[j, 1] - u[i, 1]
+            rx = spacing * dirs[k, 0] + dx
+            ry = spacing * dirs[k, 1] + dy
+            r2 = rx * rx + ry * ry
+            if r2 < spacing * spacing and r2 > 0.0:
+                wx = v[j, 0] - v[i, 0]
+                wy = v[j, 1] - v[i, 1]
+                if kt > 0.0:
+                    px, py, pp, pe = _spring_slider(
+                        rx, ry, wx, wy, kn, mu, spacing, stick, i, k, kt, dt, advance
+                    )
+                else:
+                    px, py, pp, pe = pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing)
+                pw += 0.5 * pp  # each pair is seen from both ends
+                en += 0.5 * pe
+                fx += px
+                fy += py
+                if want_virial:
+                    virial[i, 0] += rx * px
+                    virial[i, 1] += ry * py
+                    virial[i, 2] += 0.5 * (rx * py + ry * px)
+            elif advance:
+                stick[i, k] = 0.0
+    return fx, fy, pw, en
+
+
+@njit()
+def _spring_slider(rx, ry, wx, wy, kn, mu, spacing, stick, i, k, kt, dt, advance):
+    """Force on i (px, py), friction power (W) and contact energy (J) of the slot
+    contact (i, k) under the spring-slider law of ``slot_contacts``; updates
+    ``stick[i, k]`` when ``advance``."""
+    r = math.sqrt(rx * rx + ry * ry)
+    nx = rx / r
+    ny = ry / r
+    tx = -ny
+    ty = nx
+    fn = kn * (spacing - r)
+    s0 = stick[i, k]
+    step = (wx * tx + wy * ty) * dt if advance else 0.0
+    s = s0 + step
+    limit = mu * fn / kt
+    if abs(s) > limit:
+        s = limit if s > 0.0 else -limit
+    power = 0.0
+    if advance:
+        stick[i, k] = s
+        # work into the spring over the step (the integrator's mean force times the
+        # step's tangential displacement) less what it stores: zero while it sticks
+        power = (0.5 * kt * (s0 + s) * step - 0.5 * kt * (s * s - s0 * s0)) / dt
+    ft = kt * s
+    px = -fn * nx + ft * tx
+    py = -fn * ny + ft * ty
+    return px, py, power, 0.5 * kn * (spacing - r) ** 2 + 0.5 * kt * s * s

@@ -169,6 +169,8 @@ def run_steps(
     v_tiny,
     slot_power,
     slot_energy,
+    stick,
+    kt,
 ):
     """Advance up to ``nsteps`` steps in place; returns (steps done, stop reason)."""
     h = 0.5 * dt / mass
@@ -199,6 +201,10 @@ def run_steps(
             slot_energy,
             cvirial,
             False,
+            stick,
+            kt,
+            dt,
+            True,
         )
         if has_contact:
             contact_forces(
