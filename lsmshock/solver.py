@@ -447,16 +447,21 @@ class Simulation:
         pairs |= {"grid_scalars": np.array([x0, cell_w, nx, ny], float)}
         pairs |= {"grid_start": start, "grid_order": order}
         return {
-            **{name: getattr(self, name) for name in STATE_ARRAYS},
+            **{name: getattr(self, name) for name in self._state_arrays()},
             "step": np.array(self.step),
             **{f"pairs_{k}": a for k, a in pairs.items()},
         }
+
+    def _state_arrays(self) -> tuple[str, ...]:
+        """STATE_ARRAYS, less the spring friction's stretches when it is off (all zero:
+        48 bytes a particle that the checkpoint need not carry)."""
+        return STATE_ARRAYS if self._kt > 0 else tuple(a for a in STATE_ARRAYS if a != "stick")
 
     def load_state(self, st: dict) -> None:
         """Restore ``state()``; a state without the pair list (an older checkpoint) gets
         one built from it."""
         for name in STATE_ARRAYS:
-            if name == "stick" and name not in st:  # a checkpoint from before the key
+            if name == "stick" and name not in st:  # capped law, or an older checkpoint
                 self.stick[...] = 0.0
                 continue
             getattr(self, name)[...] = st[name]

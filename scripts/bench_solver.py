@@ -161,6 +161,7 @@ def kernel_split(sim, scene: str, threads: int, step_s: float) -> dict:
     )
     sa = (u, v, n.neighbour, n.intact0, intact, n.directions, n.contact_kn, c.friction)
     sa += (sim._c_cap, n.spacing_m, f, np.zeros(n.n), np.zeros(n.n), np.zeros((1, 3)), False)
+    sa += (sim.stick.copy(), sim._kt, sim.dt_s, True)
     t["slot_contacts"] = time_call(kc.slot_contacts, *sa)
     # one fused kick-drift and one bond pass per step; the popcount runs every
     # contact.rebuild_after_steps steps

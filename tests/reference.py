@@ -123,13 +123,13 @@ def slot_spring_ref(u, v, nbr, intact0, intact, dirs, kn, mu, spacing, stick, kt
             j = nbr[i, k]
             r = spacing * dirs[k] + u[j] - u[i]
             dist = np.hypot(*r)
-            if dist >= spacing:
-                continue  # apart: the stretch is reset
             nhat = r / dist
             that = np.array([-nhat[1], nhat[0]])
-            fn = kn * (spacing - dist)
+            fn = kn * max(spacing - dist, 0.0)
             ds = (v[j] - v[i]) @ that * dt
             s = np.clip(stick[i, k] + ds, -mu * fn / kt, mu * fn / kt)
+            if dist >= spacing:  # apart: the stretch is let go, s = 0, no force
+                s, fn = 0.0, 0.0
             new[i, k] = s
             f[i] += -fn * nhat + kt * s * that
             s0 = stick[i, k]

@@ -103,6 +103,46 @@ def test_a_closed_crack_sticks_then_slips_at_mu_f_n():
     assert np.median(slipped_power) == pytest.approx(mu * fn * 1.0, rel=1e-9)
 
 
+def test_a_contact_that_opens_books_what_its_spring_held():
+    """A stuck crack whose ends part: the stretch goes to 0 at both ends, and the step
+    books as dissipation the stored ½ kt s₀² plus the step's work ½ kt s₀ Δs (the
+    trapezoid with the force 0 at its end), so the energy balance does not lose it."""
+    net = _net(["lattice.length_m=10e-6", "lattice.width_m=6.9e-6", "grains.enabled=false"])
+    i = int(np.flatnonzero(net.neighbour[:, 0] >= 0)[len(net.neighbour) // 2])
+    j = int(net.neighbour[i, 0])
+    intact = net.intact0.copy()
+    intact[i] &= np.uint8(0xFE)
+    intact[j] &= np.uint8(~(1 << 3) & 0xFF)
+    u, v = np.zeros((net.n, 2)), np.zeros((net.n, 2))
+    u[j, 0] = -0.02 * net.spacing_m
+    v[j, 1] = 1.0
+    kt, mu, dt = 0.5 * net.contact_kn, 0.3, 1e-10
+    stick = np.zeros((net.n, 6))
+    for _ in range(50):  # sticking: s0 = 50 x 1 m/s x dt
+        _call(net, u, v, intact, stick, kt, mu, dt, True)
+    s0 = stick[i, 0]
+    assert s0 == pytest.approx(50 * dt, rel=1e-9)
+    u[j, 0] = 0.01 * net.spacing_m  # apart
+    f, _, energy, total = _call(net, u, v, intact, stick, kt, mu, dt, True)
+    assert stick[i, 0] == 0.0 and stick[j, 3] == 0.0
+    assert not f[i].any() and not energy[i]
+    released = 0.5 * kt * s0 * (1.0 * dt) + 0.5 * kt * s0**2
+    assert total == pytest.approx(released / dt, rel=1e-9)
+    f, _, _, total = _call(net, u, v, intact, stick, kt, mu, dt, True)  # apart: nothing
+    assert total == 0.0
+
+
+def test_the_capped_law_leaves_the_stretches_out_of_the_checkpoint():
+    capped = Simulation(*_scene([]))
+    spring = Simulation(*_scene([SPRING]))
+    assert "stick" not in capped.state() and "stick" in spring.state()
+
+
+def _scene(sets):
+    cfg = load_config(None, [*STRIP, *sets])
+    return build_sample(cfg)[0], cfg
+
+
 def test_without_friction_it_is_the_capped_law_bit_for_bit():
     runs = []
     for law in ("capped", "spring"):

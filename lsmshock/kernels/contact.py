@@ -342,10 +342,14 @@ def slot_contacts(
     so a closed crack holds shear up to μ f_n statically, and slips at μ f_n beyond.
     Dissipation of a step: the work into the spring, ½ kt (s₀ + s) Δs_t (velocity
     Verlet's mean force times the tangential displacement Δs_t = (w · t̂) Δt), less the
-    change ½ kt (s² − s₀²) of what it stores: zero while it sticks. s = 0 while the
-    ends are apart. Both ends see r, w and t̂ negated, so they keep bitwise-equal s and
-    exert opposite forces. A new contact starts with s = 0: the bond's shear load is not
-    handed over.
+    change ½ kt (s² − s₀²) of what it stores: zero while it sticks; on the step the ends
+    part, the same with s = 0. This is the integrator's own work, so the energy balance
+    closes; it is ≥ 0 but where f_n falls and the shear reverses past the opposite
+    limit within one step (a second-order remainder). s = 0 while the ends are apart.
+    s is a scalar along t̂, which turns with the pair: without particle spin a pair
+    turning as a rigid body also stretches it (as the linear bonds resist rotation).
+    Both ends see r, w and t̂ negated, so they keep bitwise-equal s and exert opposite
+    forces. A new contact starts with s = 0: the bond's shear load is not handed over.
     """
     total = 0.0
     for i in prange(u.shape[0]):
@@ -399,7 +403,12 @@ def _slot_particle(
                     virial[i, 0] += rx * px
                     virial[i, 1] += ry * py
                     virial[i, 2] += 0.5 * (rx * py + ry * px)
-            elif advance:
+            elif advance and stick[i, k] != 0.0:
+                # the ends part: the spring lets go of what it held and of the step's work
+                s0 = stick[i, k]
+                r = math.sqrt(r2)
+                step = ((v[j, 1] - v[i, 1]) * rx - (v[j, 0] - v[i, 0]) * ry) / r * dt
+                pw += 0.5 * (0.5 * kt * s0 * step + 0.5 * kt * s0 * s0) / dt
                 stick[i, k] = 0.0
     return fx, fy, pw, en
 
