@@ -4,8 +4,9 @@
 #
 # The scene: configs/pzt_0p5.toml cut to a 0.4 x 0.2 mm dense polycrystal holding one
 # 50 um void (porosity 2.45 %), under the same 0.5 mm flyer at 300 m/s, 200 ns.
-# Each run is "NAME DT_SAFETY CAP_TIME FRICTION"; broken bonds at 100 and 200 ns are
-# read from each run's series.csv and printed as a table.
+# Each run is "NAME DT_SAFETY CAP_TIME FRICTION [LAW]" (LAW: contact.friction_law,
+# capped unless given); broken bonds at 100 and 200 ns are read from each run's
+# series.csv and printed as a table.
 #
 #   scripts/friction_cap_series.sh                       # every row, into runs/cap_series
 #   OUT=runs/x ROWS="dt09_T09 dt01_T09" scripts/friction_cap_series.sh
@@ -24,18 +25,21 @@ declare -A SPEC=(
     [dt01_T01]="0.1 0.1 0.3"
     [dt09_mu0]="0.9 0.9 0.0"   # no friction: the cap plays no part
     [dt02_mu0]="0.2 0.9 0.0"
+    [dt09_spring]="0.9 0.9 0.3 spring"   # the spring-slider: sticks up to mu f_n
+    [dt02_spring]="0.2 0.9 0.3 spring"
 )
-ROWS=${ROWS:-"dt09_T09 dt01_T09 dt05_T05 dt035_T035 dt02_T02 dt01_T01 dt09_mu0 dt02_mu0"}
+ROWS=${ROWS:-"dt09_T09 dt01_T09 dt05_T05 dt035_T035 dt02_T02 dt01_T01 dt09_mu0 dt02_mu0
+    dt09_spring dt02_spring"}
 
 run_one() {
-    local name=$1 dt cap mu
-    read -r dt cap mu <<<"${SPEC[$name]}"
+    local name=$1 dt cap mu law
+    read -r dt cap mu law <<<"${SPEC[$name]}"
     lsmshock run configs/pzt_0p5.toml --out "$OUT/$name" --overwrite --threads "$THREADS" \
         --set lattice.length_m=4e-4 --set lattice.width_m=2e-4 \
         --set voids.porosity=0.0245 --set voids.tolerance=0.02 \
         --set run.duration_s=2e-7 --set output.frame_interval_s=5e-8 \
         --set run.dt_safety="$dt" --set contact.friction_cap_time="$cap" \
-        --set contact.friction="$mu" \
+        --set contact.friction="$mu" --set contact.friction_law="${law:-capped}" \
         --set loading.kind=flyer --set loading.pulse_duration_s=0 \
         --set loading.velocity_m_s=300 >"$OUT/$name.log" 2>&1
 }
@@ -55,8 +59,8 @@ import json, sys
 from pathlib import Path
 import pandas as pd
 out, rows = Path(sys.argv[1]), sys.argv[2:]
-print("| run | dt (x bound) | T (x bound) | friction | steps | wall s | broken at 100 ns (transgranular) | at 200 ns |")
-print("|---|---|---|---|---|---|---|---|")
+print("| run | dt (x bound) | T (x bound) | friction | law | steps | wall s | broken at 100 ns (transgranular) | at 200 ns |")
+print("|---|---|---|---|---|---|---|---|---|")
 for name in rows:
     d = out / name
     s, r = pd.read_csv(d / "series.csv"), json.loads((d / "run.json").read_text())
@@ -66,6 +70,7 @@ for name in rows:
         b, g = int(row.broken_bonds), int(row.broken_gb_bonds)
         return f"{b:,} ({b - g:,})".replace(",", " ")
     get = lambda key: next(l.split("=")[1].strip() for l in cfg.splitlines() if l.startswith(key + " "))
-    print(f"| {name} | {get('dt_safety')} | {get('friction_cap_time')} | {get('friction')} | "
+    law = get("friction_law").strip('"')
+    print(f"| {name} | {get('dt_safety')} | {get('friction_cap_time')} | {get('friction')} | {law} | "
           f"{r['step']} | {r['wall_s_total']:.0f} | {at(1e-7)} | {at(2e-7)} |")
 EOF

@@ -11,7 +11,7 @@ stay local, as the source's isolated-void figures show (four shear cracks, fragm
 filling the void), or cross the whole periodic width, as the 0.5 % runs' damage maps show
 (README "Reproduction")?
 
-    python scripts/void_band.py                      # the default variants, ~4 min here
+    python scripts/void_band.py                      # every variant, ~6 min here
     python scripts/void_band.py --only default width_0.4mm --time 2.2e-7
 """
 
@@ -35,7 +35,12 @@ VARIANTS = {
     "width_0.4mm": ["width=4e-4"],
     "single_crystal": ["grains.enabled=false"],
     "grain_8J": ["fracture.grain_energy_j_m2=8"],
+    "friction_0": ["contact.friction=0"],
     "friction_0.6": ["contact.friction=0.6"],
+    "cap_T0.2": ["contact.friction_cap_time=0.2", "run.dt_safety=0.2"],
+    "friction_spring": ["contact.friction_law=spring"],
+    "width_0.1mm_spring": ["width=1e-4", "contact.friction_law=spring"],
+    "width_0.4mm_spring": ["width=4e-4", "contact.friction_law=spring"],
     "v_100": ["loading.velocity_m_s=100"],
 }
 
