@@ -69,11 +69,9 @@ def test_the_kernel_matches_the_reference():
     assert np.array_equal(stick, kept)
 
 
-def test_a_closed_crack_sticks_then_slips_at_mu_f_n():
-    """One broken bond pressed to 0.02 l overlap, its ends sheared at a steady 1 m/s:
-    the tangential force grows as kt x the shear displacement, holds at μ f_n once it
-    gets there, and from then on each step dissipates μ f_n x its slip. Opposite forces
-    and equal stretches at the two ends."""
+def _pressed_crack():
+    """One broken bond (i, slot 0 to j at +x; the tangent is +y) pressed to 0.02 l
+    overlap, j sliding along it at 1 m/s."""
     net = _net(["lattice.length_m=10e-6", "lattice.width_m=6.9e-6", "grains.enabled=false"])
     i = int(np.flatnonzero(net.neighbour[:, 0] >= 0)[len(net.neighbour) // 2])
     j = int(net.neighbour[i, 0])  # slot 0: j lies at +x, the tangent is +y
@@ -83,6 +81,15 @@ def test_a_closed_crack_sticks_then_slips_at_mu_f_n():
     u, v = np.zeros((net.n, 2)), np.zeros((net.n, 2))
     u[j, 0] = -0.02 * net.spacing_m
     v[j, 1] = 1.0
+    return net, i, j, intact, u, v
+
+
+def test_a_closed_crack_sticks_then_slips_at_mu_f_n():
+    """One broken bond pressed to 0.02 l overlap, its ends sheared at a steady 1 m/s:
+    the tangential force grows as kt x the shear displacement, holds at μ f_n once it
+    gets there, and from then on each step dissipates μ f_n x its slip. Opposite forces
+    and equal stretches at the two ends."""
+    net, i, j, intact, u, v = _pressed_crack()
     kt, mu, dt = 0.5 * net.contact_kn, 0.3, 1e-10  # the limit after 120 steps
     fn = net.contact_kn * 0.02 * net.spacing_m
     stick = np.zeros((net.n, 6))
@@ -107,15 +114,7 @@ def test_a_contact_that_opens_books_what_its_spring_held():
     """A stuck crack whose ends part: the stretch goes to 0 at both ends, and the step
     books as dissipation the stored ½ kt s₀² plus the step's work ½ kt s₀ Δs (the
     trapezoid with the force 0 at its end), so the energy balance does not lose it."""
-    net = _net(["lattice.length_m=10e-6", "lattice.width_m=6.9e-6", "grains.enabled=false"])
-    i = int(np.flatnonzero(net.neighbour[:, 0] >= 0)[len(net.neighbour) // 2])
-    j = int(net.neighbour[i, 0])
-    intact = net.intact0.copy()
-    intact[i] &= np.uint8(0xFE)
-    intact[j] &= np.uint8(~(1 << 3) & 0xFF)
-    u, v = np.zeros((net.n, 2)), np.zeros((net.n, 2))
-    u[j, 0] = -0.02 * net.spacing_m
-    v[j, 1] = 1.0
+    net, i, j, intact, u, v = _pressed_crack()
     kt, mu, dt = 0.5 * net.contact_kn, 0.3, 1e-10
     stick = np.zeros((net.n, 6))
     for _ in range(50):  # sticking: s0 = 50 x 1 m/s x dt
