@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lsmshock.config import Config
+from lsmshock.kernels import records
 from lsmshock.sample import Sample
 from lsmshock.sample.lattice import REGION_FLYER, REGION_PISTON, REGION_SAMPLE
 from lsmshock.springs import lame
@@ -86,3 +87,78 @@ def build_loading(sample: Sample, cfg: Config) -> Loading:
         impactor=impactor.astype(np.int64),
         push_n=push_n,
     )
+
+
+class Drive:
+    """The loading's state machine, what the kernels get as ``records.Drive``.
+
+    States: *held* — the driven columns (a piston) move at ``velocity``, or, for a
+    pressure plate, as one body of mass M whose velocity the kernel steps (``inv_mass``
+    = 1/M); then, at ``release_step`` (the end of a square pulse, loading.pulse_duration_s
+    / Δt rounded), *released* — the columns move freely from then on, keeping their
+    velocity. A flyer scene has no driven particles: released from the start. Built by a
+    stepper, since the release step depends on Δt.
+    """
+
+    def __init__(self, loading: Loading, cfg: Config, mass_kg: float, dt_s: float):
+        ld = cfg.loading
+        self.loading = loading
+        self.driven = loading.driven
+        self.velocity = loading.v_drive.copy()  # (2,) m/s; the kernel steps a plate's
+        self.push_n = loading.push_n
+        held = len(self.driven) > 0
+        self.inv_mass = (
+            1.0 / (mass_kg * len(self.driven)) if ld.kind == "pressure" and held else 0.0
+        )
+        self.release_step: int | None = None
+        if ld.kind != "flyer" and ld.pulse_duration_s > 0 and held:
+            self.release_step = max(1, round(ld.pulse_duration_s / dt_s))
+        self.mask = np.zeros(len(loading.v0), np.uint8)
+        self.mask[self.driven] = 1
+        self.not_driven = self.mask == 0
+
+    @property
+    def held(self) -> bool:
+        """True while particles are driven."""
+        return len(self.driven) > 0
+
+    def record(self) -> records.Drive:
+        """The kernels' view (kernels/records.py); ``velocity`` is this object's array."""
+        ld = self.loading
+        return records.Drive(
+            driven=self.driven,
+            mask=self.mask,
+            velocity=self.velocity,
+            push=self.push_n,
+            inv_mass=self.inv_mass,
+            dashpot=ld.dashpot,
+            dashpot_c=ld.dashpot_c,
+        )
+
+    def steps_to_release(self, step: int) -> int | None:
+        """Steps from ``step`` to the release, None when none is due."""
+        return self.release_step - step if self.held and self.release_step is not None else None
+
+    def set_velocity(self, velocity_m_s) -> None:
+        """Hold the driven columns at ``velocity_m_s`` (2,) from the next step on (a
+        velocity piston; validation ramps a transverse piston this way)."""
+        if self.inv_mass:
+            raise ValueError("a pressure plate's velocity is its own; it cannot be set")
+        self.velocity[:] = velocity_m_s
+
+    def release(self) -> None:
+        """End the pulse: nothing is driven from now on."""
+        self.driven = np.zeros(0, np.int64)
+        self.velocity = np.zeros(2)
+        self.push_n = 0.0
+        self.inv_mass = 0.0
+        self.mask[:] = 0
+        self.not_driven[:] = True
+
+    def restore(self, step: int, v: np.ndarray) -> None:
+        """Put the machine where a state at ``step`` with velocities ``v`` (n, 2) left it:
+        released past the release step; a held plate moves at its particles' velocity."""
+        if self.release_step is not None and step >= self.release_step and self.held:
+            self.release()
+        elif self.inv_mass > 0:
+            self.velocity[:] = v[self.driven[0]]

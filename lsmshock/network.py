@@ -15,11 +15,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 from lsmshock import springs
 from lsmshock.config import Config
+from lsmshock.kernels.records import Bonds
 from lsmshock.sample import Sample
 
 N_SLOTS = 6
@@ -50,6 +52,25 @@ class Network:
     @property
     def n(self) -> int:
         return len(self.neighbour)
+
+    @cached_property
+    def record(self) -> Bonds:
+        """The kernels' view of the network (kernels/records.py), built once. The
+        kernels take 2 U_s (``thr2``, kernels/bonds.py)."""
+        return Bonds(
+            x0=self.reference_m,
+            nbr=self.neighbour,
+            tri=self.tri_mask,
+            intact0=self.intact0,
+            thr2=2 * self.threshold_j,
+            uniform_thr=self.uniform_threshold,
+            blocks=self.blocks,
+            knks=self.knks,
+            dirs=self.directions,
+            mass=self.mass_kg,
+            spacing=self.spacing_m,
+            width=self.width_m,
+        )
 
     @property
     def uniform_threshold(self) -> bool:

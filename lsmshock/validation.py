@@ -434,12 +434,12 @@ def shear_wave_test(sample: Sample, cfg: Config, mode: Mode) -> dict:
             raise RuntimeError(f"the shear front did not reach x = {x2:.3g} m within {t_max:.3g} s")
         n = 1 if sim.time_s < t_rise else every  # the rise step by step, no staircase
         t_mid = sim.time_s + 0.5 * n * sim.dt_s
-        sim.load = replace(sim.load, v_drive=np.array([0.0, v_p * ramp(t_mid, t_rise)]))
+        sim.drive.set_velocity([0.0, v_p * ramp(t_mid, t_rise)])
         sim.advance(n)
         ok, why = sim.healthy()
         if not ok:
             raise RuntimeError(f"shear-wave run failed at step {sim.step}: {why}")
-        vy = np.bincount(col, sim.v[:, 1], minlength=sample.n_cols)[probe] / count[probe]
+        vy = np.bincount(col, sim.state.v[:, 1], minlength=sample.n_cols)[probe] / count[probe]
         new = np.isnan(arrival) & (vy >= 0.5 * v_p)
         frac = (0.5 * v_p - v_prev[new]) / (vy[new] - v_prev[new])
         arrival[new] = t_prev + frac * (sim.time_s - t_prev)

@@ -31,23 +31,17 @@ def main() -> None:
     for fast in args.fast_skins:
         cfg = load_config(args.run_dir / "config.toml", [f"contact.fast_skin={fast}"])
         sim = Simulation(sample, cfg)
-        sim.load_state(state)
-        builds = [0]
-        build = sim._pairs_for
-
-        def counted(intact, build=build, builds=builds):
-            builds[0] += 1
-            return build(intact)
-
-        sim._pairs_for = counted
+        sim.restore(state.copy())
         sim.advance(20)  # compile, settle
-        builds[0] = 0
+        before = sim.stepper.rebuilds
         t0 = time.perf_counter()
         sim.advance(args.steps)
         dt = time.perf_counter() - t0
+        builds = sim.stepper.rebuilds - before
         print(
-            f"fast_skin {fast}: {dt / args.steps * 1e3:.1f} ms/step, {builds[0]} pair-list "
-            f"builds in {args.steps} steps, {len(sim.partners)} pairs, {len(sim.cand)} candidates",
+            f"fast_skin {fast}: {dt / args.steps * 1e3:.1f} ms/step, {builds} pair-list "
+            f"builds in {args.steps} steps, {len(sim.state.pairs.partners)} pairs, "
+            f"{len(sim.state.pairs.cand)} candidates",
             flush=True,
         )
 

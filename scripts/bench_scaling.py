@@ -92,8 +92,8 @@ def break_bonds(sim: Simulation, fraction: float, seed: int = 0) -> int:
     pick = rng.random(len(i)) < fraction
     i, k = i[pick], k[pick]
     j = nbr[i, k]
-    np.bitwise_and.at(sim.intact, i, (~(1 << k) & 0xFF).astype(np.uint8))
-    np.bitwise_and.at(sim.intact, j, (~(1 << ((k + 3) % 6)) & 0xFF).astype(np.uint8))
+    np.bitwise_and.at(sim.state.intact, i, (~(1 << k) & 0xFF).astype(np.uint8))
+    np.bitwise_and.at(sim.state.intact, j, (~(1 << ((k + 3) % 6)) & 0xFF).astype(np.uint8))
     return len(i)
 
 
@@ -102,7 +102,7 @@ def broken_fractions(sim: Simulation, in_sample: np.ndarray) -> tuple[float, flo
     a bond is counted once, from slots 0-2 of its first end, broken when its bit is clear."""
     nbr = sim.net.neighbour
     i, k = np.nonzero(nbr[:, :3] >= 0)
-    broken = (sim.intact[i] >> k.astype(np.uint8) & 1) == 0
+    broken = (sim.state.intact[i] >> k.astype(np.uint8) & 1) == 0
     own = in_sample[i] & in_sample[nbr[i, k]]
     return float(broken.mean()), float(broken[own].mean())
 
@@ -176,11 +176,13 @@ def by_damage(args) -> None:
     for frac, sim, nb, wall in zip(fracs, sims, broken, walls, strict=True):
         wall /= args.steps
         rec = {"part": "damage", "n_particles": sim.net.n, "damaged_fraction": frac}
-        rec |= {"broken_bonds": nb, "contact_candidates": len(sim.cand)}
-        rec |= {"pairs": len(sim.partners), "s_per_step": wall, "threads": args.threads}
+        rec |= {"broken_bonds": nb, "contact_candidates": len(sim.state.pairs.cand)}
+        rec |= {"pairs": len(sim.state.pairs.partners), "s_per_step": wall, "threads": args.threads}
         rec |= {"contact_s_per_step": wall - base, "relative_to_undamaged": wall / base}
         rec["healthy"] = sim.healthy()[0]
-        log(f"  broken {frac:.1%}: {len(sim.cand)} candidates, {wall * 1e3:.3f} ms/step")
+        log(
+            f"  broken {frac:.1%}: {len(sim.state.pairs.cand)} candidates, {wall * 1e3:.3f} ms/step"
+        )
         emit(rec)
 
 
@@ -193,7 +195,7 @@ def by_states(args) -> None:
         cfg = load_config(run_dir / "config.toml")
         state, _ = load_checkpoint(run_dir / "checkpoint.npz")
         fresh, damaged = Simulation(sample, cfg), Simulation(sample, cfg)
-        damaged.load_state(state)
+        damaged.restore(state.copy())
         t_s, whole, own = damaged.time_s, *broken_fractions(damaged, sample.region == 0)
         for sim in (fresh, damaged):
             sim.advance(args.warmup)
@@ -201,7 +203,10 @@ def by_states(args) -> None:
         per = [w / (sim.net.n_bonds * args.state_steps) * 1e9 for w in walls]
         rec = {"part": "states", "run": str(run_dir), "n_particles": damaged.net.n}
         rec |= {"time_s": t_s, "broken_fraction": whole, "sample_broken_fraction": own}
-        rec |= {"contact_candidates": len(damaged.cand), "pairs": len(damaged.partners)}
+        rec |= {
+            "contact_candidates": len(damaged.state.pairs.cand),
+            "pairs": len(damaged.state.pairs.partners),
+        }
         rec |= {"ns_per_bond_update_fresh": per[0], "ns_per_bond_update": per[1]}
         rec |= {"relative_to_fresh": per[1] / per[0], "threads": args.threads}
         log(

@@ -7,7 +7,7 @@
   (configs/pzt_9p3.toml: 9.3 % voids, 10 um grains, flyer 1/9 of the length, at 10 m/s:
   nearly elastic, the bond kernel) and ``porous_damaged`` (300 m/s, warmed up
   ``--damage-warmup`` steps: the contact cost). Voids 50 um from 5e5 particles, else 10 um
-  (5 um below 3e4). Each rate carries len(sim.cand), broken bonds, pair-list rebuilds and
+  (5 um below 3e4). Each rate carries the contact candidates, broken bonds, pair-list rebuilds and
   the 1-min load average (2-thread figures are worthless on a busy machine).
 * LAMMPS bpm/spring (scripts/bench_lammps.py), 1 and 2 MPI ranks, on the dense lattice's
   n_cols x n_rows, same steps; ratio = lsmshock(t threads) / LAMMPS(t ranks), each
@@ -16,7 +16,7 @@
 * Peak RSS (getrusage ru_maxrss, the process's high-water mark) after each size.
 * Largest size: each kernel of a step timed alone (best of ``KERNEL_CALLS``) on copies of
   the simulation's arrays, called as ``ki.run_steps`` calls it (one fused kick-drift a
-  step; ``build_pairs`` is a whole rebuild, ``Simulation._pairs_for``, only at
+  step; ``build_pairs`` is a whole rebuild, ``Stepper.rebuild_pairs``, only at
   rebuilds), and the bandwidth bound of bond_forces: bytes of one pass (read u,
   neighbour, tri_mask, intact, threshold when per slot; write f, intact) per bond, over
   the streaming bandwidth of a = b + s c on 80 MB arrays, best of 5, by
@@ -99,21 +99,13 @@ def measure(sample, cfg, threads: int, steps: int, warmup: int, repeat: int):
 def measure_sim(sim, steps: int, warmup: int, repeat: int) -> tuple[float, float]:
     """Best-of-``repeat`` wall time of ``sim.advance(steps)`` after a warm-up advance, and
     the pair-list rebuilds per timed advance."""
-    rebuilds = [0]
-    pairs_for = sim._pairs_for  # count pair-list rebuilds (advance calls it)
-
-    def counted(intact):
-        rebuilds[0] += 1
-        pairs_for(intact)
-
-    sim._pairs_for = counted
     sim.advance(warmup)
-    best, rebuilds[0] = float("inf"), 0
+    best, before = float("inf"), sim.stepper.rebuilds
     for _ in range(repeat):
         t0 = time.perf_counter()
         sim.advance(steps)
         best = min(best, time.perf_counter() - t0)
-    return best, rebuilds[0] / repeat
+    return best, (sim.stepper.rebuilds - before) / repeat
 
 
 def time_call(fn, *args) -> float:
@@ -128,41 +120,28 @@ def time_call(fn, *args) -> float:
 
 
 def kernel_split(sim, scene: str, threads: int, step_s: float) -> dict:
-    """Seconds per call of each kernel of one step, on copies of ``sim``'s arrays."""
+    """Seconds per call of each kernel of one step, on a copy of ``sim``'s state, with
+    the records ``ki.run_steps`` passes them."""
     numba.set_num_threads(threads)
-    n, c = sim.net, sim.cfg.contact
-    u, v, f, intact = sim.u.copy(), sim.v.copy(), sim.f.copy(), sim.intact.copy()
-    ba = (u, n.neighbour, n.tri_mask, intact, sim._thr2, n.uniform_threshold, n.blocks)
-    ba += (n.knks, n.directions, f)
-    t = {"bond_forces": time_call(kb.bond_forces, *ba)}
-    t["count_broken_slots"] = time_call(kb.count_broken_slots, n.intact0, intact)
-    if len(sim.cand):
+    st, stepper, b = sim.state.copy(), sim.stepper, sim.net.record
+    p, law, pairs = st.particles, stepper.law, st.pairs
+    t = {"bond_forces": time_call(kb.bond_forces, p, b)}
+    t["count_broken_slots"] = time_call(kb.count_broken_slots, b.intact0, st.intact)
+    if len(pairs.cand):
         # a whole rebuild as the solver does it (candidates, skins, the fast split, the
         # pair list and the fast grid), from the current state: the candidates may have
         # grown since the last rebuild of the advance, so their count is taken after it
-        t["build_pairs"] = time_call(Simulation._pairs_for, sim, sim.intact)
-        m = len(sim.cand)
-        off, par = sim.offsets, sim.partners
-        ca = (n.reference_m, u, v, sim.cand, off, par, n.neighbour, intact, n.contact_kn)
-        ca += (c.friction, sim._c_cap, n.spacing_m, n.width_m, f)
-        ca += (np.zeros(m), np.zeros(m), np.zeros((m, 3)), False)
-        t["contact_forces"] = time_call(kc.contact_forces, *ca)
-        if len(sim.fast):  # the fast fragments, searched each step (kernels/fast_contact.py)
-            fa = (n.reference_m, u, v, sim.cand, sim.fast, *sim.grid, n.neighbour, n.contact_kn)
-            fa += (c.friction, sim._c_cap, n.spacing_m, n.width_m, f)
-            fa += (np.zeros(m), np.zeros(m), np.zeros((m, 3)), False)
-            t["fast_contacts"] = time_call(fc.fast_contacts, *fa)
-        t["max_drift_ratio2"] = time_call(
-            kc.max_drift_ratio2, n.reference_m, u, sim.cand, sim.ref, sim.half_skin2
-        )
-    h, mask, vd = 0.5 * sim.dt_s / n.mass_kg, sim._driven_mask, sim.load.v_drive
-    t["kick_drift"] = time_call(
-        ki.kick_drift, u, v, f, 2 * h, sim.dt_s, mask, vd, sim._u_tiny, sim._v_tiny
+        t["build_pairs"] = time_call(stepper.pair_policy.build, sim.net, p, st.acc.copy())
+        t["contact_forces"] = time_call(kc.contact_forces, p, b, law, pairs, False)
+        if len(pairs.fast):  # the fast fragments, searched each step (kernels/fast_contact.py)
+            t["fast_contacts"] = time_call(fc.fast_contacts, p, b, law, pairs, False)
+        t["max_drift_ratio2"] = time_call(kc.max_drift_ratio2, p, b, pairs)
+    h = 0.5 * sim.dt_s / b.mass
+    t["kick_drift"] = time_call(ki.kick_drift, p, stepper.drive.record(), 2 * h, stepper.control)
+    slots = st.slots
+    t["slot_contacts"] = time_call(
+        kc.slot_contacts, p, b, law, slots, np.zeros((1, 3)), False, sim.dt_s, True
     )
-    sa = (u, v, n.neighbour, n.intact0, intact, n.directions, n.contact_kn, c.friction)
-    sa += (sim._c_cap, n.spacing_m, f, np.zeros(n.n), np.zeros(n.n), np.zeros((1, 3)), False)
-    sa += (sim.stick.copy(), sim._kt, sim.dt_s, True)
-    t["slot_contacts"] = time_call(kc.slot_contacts, *sa)
     # one fused kick-drift and one bond pass per step; the popcount runs every
     # contact.rebuild_after_steps steps
     per_step = sum(t.values()) - t.get("build_pairs", 0.0) - t["count_broken_slots"]
@@ -206,9 +185,9 @@ def bandwidth() -> dict:
 def bond_bound(sim, scene: str, bw: dict, splits: list[dict]) -> dict:
     """Bytes per bond-update of bond_forces and the rate at the bandwidth bound."""
     n = sim.net
-    read = sim.u.nbytes + n.neighbour.nbytes + n.tri_mask.nbytes + sim.intact.nbytes
+    read = sim.state.u.nbytes + n.neighbour.nbytes + n.tri_mask.nbytes + sim.state.intact.nbytes
     read += 0 if n.uniform_threshold else n.threshold_j.nbytes
-    written = sim.f.nbytes + sim.intact.nbytes  # f, intact
+    written = sim.state.f.nbytes + sim.state.intact.nbytes  # f, intact
     per_bond = (read + written) / n.n_bonds
     rec = {"kind": "bond_bound", "scene": scene, "bytes_per_bond_update": per_bond}
     rec["bound_numpy_per_s"] = bw["numpy_gb_s"] * 1e9 / per_bond
@@ -259,10 +238,16 @@ def run_size(n: float, args, last: bool) -> None:
             rec = {"kind": "lsmshock", "scene": scene, "n_target": n, "threads": t}
             rec |= {"n_particles": sim.net.n, "n_bonds": sim.net.n_bonds, "steps": args.steps}
             rec |= {"warmup": warm, "wall_s": wall, "bond_updates_per_s": rate}
-            rec |= {"contact_candidates": len(sim.cand), "broken_bonds": sim.broken_counts()[0]}
+            rec |= {
+                "contact_candidates": len(sim.state.pairs.cand),
+                "broken_bonds": sim.broken_counts()[0],
+            }
             rec |= {"pair_rebuilds": rebuilds, "healthy": sim.healthy()[0], "dt_s": sim.dt_s}
             rec["loadavg_1min"] = os.getloadavg()[0]  # this process adds ~1
-            log(f"  {t} thread(s): {rate:.3e} bond-updates/s, {len(sim.cand)} candidates")
+            log(
+                f"  {t} thread(s): {rate:.3e} bond-updates/s, "
+                f"{len(sim.state.pairs.cand)} candidates"
+            )
             emit(rec)
             if last and scene != "porous":
                 splits.append(kernel_split(sim, scene, t, wall / args.steps))

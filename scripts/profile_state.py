@@ -35,13 +35,13 @@ def profile(run_dir: Path, steps: int, threads: int, repeat: int) -> dict:
     cfg = load_config(run_dir / "config.toml")
     state, _ = load_checkpoint(run_dir / "checkpoint.npz")
     sim = Simulation(sample, cfg)
-    sim.load_state(state)
+    sim.restore(state)
     t_s = sim.time_s
     wall, rebuilds = measure_sim(sim, steps, warmup=10, repeat=repeat)
     rec = kernel_split(sim, str(run_dir), threads, wall / steps)
     rec |= {"time_s": t_s, "n_particles": sim.net.n, "n_bonds": sim.net.n_bonds}
-    rec |= {"broken_bonds": sim.broken_counts()[0], "contact_candidates": len(sim.cand)}
-    rec |= {"pairs": len(sim.partners), "rebuilds_per_step": rebuilds / steps}
+    rec |= {"broken_bonds": sim.broken_counts()[0], "contact_candidates": len(sim.state.pairs.cand)}
+    rec |= {"pairs": len(sim.state.pairs.partners), "rebuilds_per_step": rebuilds / steps}
     share = rec["rebuilds_per_step"] * rec.get("build_pairs_s", 0.0)
     rec["rebuild_frac"] = share / rec["step_s"]
     rec["remainder_frac"] = 1 - (rec["sum_per_step_s"] + share) / rec["step_s"]

@@ -34,7 +34,6 @@ from scipy.spatial import cKDTree
 
 from lsmshock import statics
 from lsmshock.config import load_config
-from lsmshock.kernels import integrate as ki
 from lsmshock.loading import wave_speeds
 from lsmshock.sample import build_sample
 from lsmshock.solver import Simulation
@@ -76,9 +75,9 @@ GEOMETRIES = {
 }
 
 
-def scene(sets: list[str]) -> Simulation:
+def scene(sets: list[str], dt_s: float | None = None) -> Simulation:
     cfg = load_config(None, sets)
-    return Simulation(build_sample(cfg)[0], cfg)
+    return Simulation(build_sample(cfg)[0], cfg, dt_s=dt_s)
 
 
 def min_pair_distance(sim: Simulation) -> float:
@@ -97,7 +96,9 @@ def put_in(d: dict) -> float:
 
 
 def momentum_error(sim: Simulation, p0: float) -> float:
-    expected = p0 if sim.cfg.loading.kind == "flyer" else float(sim.acc[ki.ACC_IMPULSE_X])
+    expected = (
+        p0 if sim.cfg.loading.kind == "flyer" else float(sim.state.accumulator("impulse_x_n_s"))
+    )
     return sim.momentum_x() / expected - 1 if expected else math.nan
 
 
@@ -109,7 +110,7 @@ def shock_run(sets: list[str], steps: int) -> dict:
     t0 = time.perf_counter()
     while sim.step < steps:
         sim.advance(1)
-        if not (np.isfinite(sim.u).all() and np.isfinite(sim.v).all()):
+        if not (np.isfinite(sim.state.u).all() and np.isfinite(sim.state.v).all()):
             finite = False
             break
         least = min(least, min_pair_distance(sim))
@@ -170,7 +171,7 @@ def velocity_table(length: float, width: float, porous: bool) -> None:
 
 def max_frequency(sim: Simulation) -> float:
     """ω_max (rad/s) of the free (not driven) particles (lsmshock.statics.max_frequency)."""
-    return statics.max_frequency(sim.net, np.repeat(sim.not_driven, 2), sim.intact)
+    return statics.max_frequency(sim.net, np.repeat(sim.drive.not_driven, 2), sim.state.intact)
 
 
 def dt_table(steps: int = 3000) -> None:
@@ -191,8 +192,7 @@ def dt_table(steps: int = 3000) -> None:
     cases += [(f * crit / bound, f * crit) for f in (0.9, 0.98, 1.0, 1.01, 1.02, 1.1, 1.3, 2.0)]
     for bonds in ("elastic", "fracturing"):
         for _, dt in cases:
-            sim = scene([*base, *(UNBREAKABLE if bonds == "elastic" else [])])
-            sim.dt_s = dt
+            sim = scene([*base, *(UNBREAKABLE if bonds == "elastic" else [])], dt_s=dt)
             ends = "healthy"
             while sim.step < steps:
                 sim.advance(min(200, steps - sim.step))

@@ -32,6 +32,7 @@ import numpy as np
 from lsmshock import statics
 from lsmshock.config import load_config
 from lsmshock.loading import wave_speeds
+from lsmshock.observables import bond_forces_at
 from lsmshock.sample import build_sample
 from lsmshock.solver import Simulation
 
@@ -46,11 +47,11 @@ def scene(sets: list[str]) -> Simulation:
 
 def max_frequency(sim: Simulation) -> float:
     """ω_max (rad/s) of the free (not driven) particles (lsmshock.statics.max_frequency)."""
-    return statics.max_frequency(sim.net, np.repeat(sim.not_driven, 2), sim.intact)
+    return statics.max_frequency(sim.net, np.repeat(sim.drive.not_driven, 2), sim.state.intact)
 
 
 def shadow_energy(sim: Simulation) -> float:
-    f = sim.bond_forces_now()[sim.not_driven]
+    f = bond_forces_at(sim.net, sim.state.u, sim.state.intact)[sim.drive.not_driven]
     m, dt = sim.net.mass_kg, sim.dt_s
     return sim.kinetic_energy() + sim.elastic_energy() - dt * dt / (8 * m) * float(np.sum(f * f))
 
@@ -72,8 +73,8 @@ def clamped(size_m: float, safety: float, steps: int) -> dict:
         ]
     )
     omega = max_frequency(sim) if sim.net.n <= 1500 else math.nan
-    free = sim.not_driven
-    sim.v[free] = np.random.default_rng(1).normal(0.0, 1.0, (int(free.sum()), 2))
+    free = sim.drive.not_driven
+    sim.state.v[free] = np.random.default_rng(1).normal(0.0, 1.0, (int(free.sum()), 2))
     e0, h0 = sim.kinetic_energy(), shadow_energy(sim)
     t0 = time.perf_counter()
     e, h = [], []
@@ -93,7 +94,7 @@ def clamped(size_m: float, safety: float, steps: int) -> dict:
         "E_max": float(e.max()),
         "E_bound": c / (1 - c),
         "E_drift": tenth_drift(e),
-        "contact": len(sim.cand),
+        "contact": len(sim.state.pairs.cand),
         "wall_s": time.perf_counter() - t0,
     }
 
@@ -129,7 +130,7 @@ def flyer(size_m: float, safety: float, steps: int) -> dict:
         "final": r[-1][1],
         "drift": r[-1][1] - after[0],
         "dissipated": d["dissipated_energy_j"] / d["initial_kinetic_energy_j"],
-        "finite": bool(np.isfinite(sim.u).all() and np.isfinite(sim.v).all()),
+        "finite": bool(np.isfinite(sim.state.u).all() and np.isfinite(sim.state.v).all()),
         "wall_s": time.perf_counter() - t0,
     }
 

@@ -27,3 +27,12 @@ def small_sample(*extra: str):
 @pytest.fixture(scope="session")
 def porous_sample():
     return small_sample()
+
+
+def through_checkpoint(sim, path):
+    """``sim``'s state written to checkpoint.npz at ``path`` and read back, as a resumed
+    run gets it (the spring friction's stretches carried when that law is on)."""
+    from lsmshock.io.checkpoint import load_checkpoint, save_checkpoint
+
+    save_checkpoint(path, sim.state, {}, with_stick=sim.stepper.law.kt > 0)
+    return load_checkpoint(path)[0]

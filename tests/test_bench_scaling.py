@@ -35,12 +35,12 @@ def test_broken_bonds_clear_both_slots_and_meet_the_fraction(dense_sim):
     whole, own = bench_scaling.broken_fractions(sim, sample.region == 0)
     assert whole == pytest.approx((before + broken) / sim.net.n_bonds, rel=1e-12)
     assert own == pytest.approx(0.1, abs=0.02)  # random, so the sample's share alike
-    nbr, bits = sim.net.neighbour, sim.intact
+    nbr, bits = sim.net.neighbour, sim.state.intact
     for i, k in zip(*np.nonzero(nbr >= 0), strict=True):  # a bond is intact at both ends or none
         j = nbr[i, k]
         assert bool(bits[i] >> k & 1) == bool(bits[j] >> ((k + 3) % 6) & 1)
     sim.advance(5)
-    assert len(sim.cand) > 0.3 * sim.net.n  # most particles now miss a bond: candidates
+    assert len(sim.state.pairs.cand) > 0.3 * sim.net.n  # most particles now miss a bond: candidates
 
 
 def test_scaling_figure_draws_all_three_parts_and_survives_missing_ones(tmp_path):

@@ -24,9 +24,9 @@ from scipy.spatial import cKDTree
 from lsmshock import statics
 from lsmshock.config import load_config
 from lsmshock.io.outdir import prepare_dir
-from lsmshock.kernels import integrate as ki
 from lsmshock.loading import wave_speeds
 from lsmshock.network import Network
+from lsmshock.observables import bond_forces_at
 from lsmshock.sample import build_sample
 from lsmshock.solver import Simulation, TimeStepTooLarge
 from lsmshock.workflows.run import run_directory
@@ -70,9 +70,9 @@ def one_thread():
     numba.set_num_threads(before)
 
 
-def scene(*sets: str) -> Simulation:
+def scene(*sets: str, dt_s: float | None = None) -> Simulation:
     cfg = load_config(None, list(sets))
-    return Simulation(build_sample(cfg)[0], cfg)
+    return Simulation(build_sample(cfg)[0], cfg, dt_s=dt_s)
 
 
 def energy_put_in(d: dict) -> float:
@@ -87,7 +87,11 @@ def energy_error(d: dict) -> float:
 def finite_state(sim: Simulation) -> bool:
     """Positions, velocities and every figure of the series row are finite."""
     values = [float(x) for x in sim.diagnostics().values()]
-    return bool(np.isfinite(sim.u).all() and np.isfinite(sim.v).all() and np.isfinite(values).all())
+    return bool(
+        np.isfinite(sim.state.u).all()
+        and np.isfinite(sim.state.v).all()
+        and np.isfinite(values).all()
+    )
 
 
 def min_pair_distance(sim: Simulation) -> float:
@@ -109,7 +113,7 @@ def drive(sim: Simulation, steps: int, every: int = 1) -> tuple[float, bool]:
     least = min_pair_distance(sim)
     while sim.step < steps:
         sim.advance(min(every, steps - sim.step))
-        if not (np.isfinite(sim.u).all() and np.isfinite(sim.v).all()):
+        if not (np.isfinite(sim.state.u).all() and np.isfinite(sim.state.v).all()):
             return least, False
         least = min(least, min_pair_distance(sim))
     return least, True
@@ -123,7 +127,7 @@ def crossing_steps(sim: Simulation, fraction: float = 0.9) -> int:
 
 def max_frequency(sim: Simulation) -> float:
     """ω_max (rad/s) of the free (not driven) particles (lsmshock.statics.max_frequency)."""
-    return statics.max_frequency(sim.net, np.repeat(sim.not_driven, 2), sim.intact)
+    return statics.max_frequency(sim.net, np.repeat(sim.drive.not_driven, 2), sim.state.intact)
 
 
 @pytest.fixture(scope="module")
@@ -213,8 +217,7 @@ def test_dt_just_below_the_true_limit_stays_stable(critical_dt):
     x the bound): an elastic piston run stays finite and healthy over 1500 steps, and
     its energy balance closes to within 1 % (the shadow-energy offset, large this close
     to the limit: measured -4.7e-3 of the input), where 2 % higher the run blows up."""
-    sim = scene(*CRITICAL_SCENE, *UNBREAKABLE)
-    sim.dt_s = 0.98 * critical_dt
+    sim = scene(*CRITICAL_SCENE, *UNBREAKABLE, dt_s=0.98 * critical_dt)
     sim.advance(1500)
     ok, why = sim.healthy()
     assert ok, why
@@ -359,7 +362,7 @@ def inverted_neighbour_pairs(sim: Simulation) -> int:
     net = sim.net
     i, k = np.nonzero(net.neighbour >= 0)
     j = net.neighbour[i, k]
-    r = net.spacing_m * net.directions[k] + sim.u[j] - sim.u[i]
+    r = net.spacing_m * net.directions[k] + sim.state.u[j] - sim.state.u[i]
     return int(np.sum(np.einsum("pa,pa->p", r, net.directions[k]) < 0)) // 2
 
 
@@ -452,17 +455,17 @@ def test_breaking_a_void_rim_bond_leaves_no_net_force():
     force; breaking an interior bond leaves 0."""
     sim = scene(*GEOMETRIES["one void"])
     net, x0 = sim.net, sim.net.reference_m
-    sim.u[:, 0] = -1e-3 * x0[:, 0]
-    f = sim.bond_forces_now()
+    sim.state.u[:, 0] = -1e-3 * x0[:, 0]
+    f = bond_forces_at(sim.net, sim.state.u, sim.state.intact)
     assert np.abs(f.sum(axis=0)).max() < 1e-12 * np.abs(f).max()
     rim = np.hypot(x0[:, 0] - 20e-6, x0[:, 1] - 10e-6) < 6.5e-6
     i, k = (
         int(a) for a in np.argwhere((net.tri_mask == 1) & (net.neighbour >= 0) & rim[:, None])[0]
     )
     j = int(net.neighbour[i, k])
-    sim.intact[i] &= np.uint8(~(1 << k) & 0xFF)
-    sim.intact[j] &= np.uint8(~(1 << ((k + 3) % 6)) & 0xFF)
-    f = sim.bond_forces_now()
+    sim.state.intact[i] &= np.uint8(~(1 << k) & 0xFF)
+    sim.state.intact[j] &= np.uint8(~(1 << ((k + 3) % 6)) & 0xFF)
+    f = bond_forces_at(sim.net, sim.state.u, sim.state.intact)
     assert np.abs(f.sum(axis=0)).max() < 1e-12 * np.abs(f).max()
 
 
@@ -483,7 +486,9 @@ def test_fracturing_runs_keep_newtons_third_law(name):
     p0 = sim.momentum_x()
     sim.advance(300)
     assert sim.diagnostics()["broken_bonds"] > 0
-    expected = p0 if sim.cfg.loading.kind == "flyer" else float(sim.acc[ki.ACC_IMPULSE_X])
+    expected = (
+        p0 if sim.cfg.loading.kind == "flyer" else float(sim.state.accumulator("impulse_x_n_s"))
+    )
     assert sim.momentum_x() == pytest.approx(expected, rel=1e-6)
 
 
@@ -517,11 +522,11 @@ def test_a_4x4_lattice_conserves_momentum_and_energy():
     test_contact_energy_error_converges_with_dt)."""
     sim = scene(*GEOMETRIES["4 x 4 lattice"], *UNBREAKABLE, "loading.velocity_m_s=10")
     m = sim.net.mass_kg
-    p0 = m * sim.v.sum(axis=0)
+    p0 = m * sim.state.v.sum(axis=0)
     assert p0[0] == pytest.approx(8 * m * 10.0) and p0[1] == 0
     for _ in range(10):
         sim.advance(200)
-        p = m * sim.v.sum(axis=0)
+        p = m * sim.state.v.sum(axis=0)
         assert abs(p[0] - p0[0]) < 1e-12 * abs(p0[0])
         assert abs(p[1]) < 1e-12 * abs(p0[0])
     assert abs(energy_error(sim.diagnostics())) < 1e-2
@@ -541,15 +546,15 @@ def clamped_lattice_with_random_velocities(safety: float) -> Simulation:
         f"run.dt_safety={safety}",
         "run.chunk_steps=1000",
     )
-    free = sim.not_driven
-    sim.v[free] = np.random.default_rng(1).normal(0.0, 1.0, (int(free.sum()), 2))
+    free = sim.drive.not_driven
+    sim.state.v[free] = np.random.default_rng(1).normal(0.0, 1.0, (int(free.sum()), 2))
     return sim
 
 
 def shadow_energy(sim: Simulation) -> float:
     """H̃ = KE + ½ uᵀKu − (Δt² / 8 m) Σ |f_i|² (free particles): velocity Verlet conserves it
     exactly on a linear network (per mode ½ v² + ½ ω² x² (1 − (ω Δt / 2)²))."""
-    f = sim.bond_forces_now()[sim.not_driven]
+    f = bond_forces_at(sim.net, sim.state.u, sim.state.intact)[sim.drive.not_driven]
     m, dt = sim.net.mass_kg, sim.dt_s
     return sim.kinetic_energy() + sim.elastic_energy() - dt * dt / (8 * m) * float(np.sum(f * f))
 
@@ -573,6 +578,6 @@ def test_long_elastic_run_has_no_energy_drift(safety):
         sim.advance(1000)
         shadow.append(shadow_energy(sim) / h0 - 1)
         excess.append((sim.kinetic_energy() + sim.elastic_energy()) / e0 - 1)
-    assert len(sim.cand) == 0 and sim.broken_counts()[0] == 0  # linear all along
+    assert len(sim.state.pairs.cand) == 0 and sim.broken_counts()[0] == 0  # linear all along
     assert max(map(abs, shadow)) < 1e-12
     assert -1e-12 < min(excess) and max(excess) < c / (1 - c)

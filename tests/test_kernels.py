@@ -7,6 +7,7 @@ import pytest
 from reference import bond_forces_ref, contact_ref
 
 from lsmshock.config import load_config
+from lsmshock.contact import NO_GRID, with_outputs
 from lsmshock.kernels.bonds import bond_energy, bond_forces, bond_virial, count_broken_slots
 from lsmshock.kernels.contact import (
     TABLE_WIDE,
@@ -17,8 +18,46 @@ from lsmshock.kernels.contact import (
     max_drift_ratio2,
 )
 from lsmshock.kernels.integrate import velocity_sums
+from lsmshock.kernels.records import (
+    Bonds,
+    CellGrid,
+    ContactLaw,
+    Drive,
+    Particles,
+    SlotContacts,
+    Stepping,
+)
 from lsmshock.network import build_network
 from lsmshock.sample import build_sample
+from lsmshock.springs import directions
+
+
+def particles(u, intact, f=None, v=None):
+    """A Particles record (v and f zero unless given)."""
+    return Particles(
+        u=u,
+        v=np.zeros_like(u) if v is None else v,
+        f=np.zeros_like(u) if f is None else f,
+        intact=intact,
+    )
+
+
+def cloud_bonds(xy, nbr, width, spacing=1.0):
+    """A Bonds record for a cloud of points with no bond (contact tests): x0 = xy."""
+    n = len(xy)
+    return Bonds(
+        x0=xy, nbr=nbr, tri=np.zeros((n, 6), np.uint8), intact0=np.zeros(n, np.uint8),
+        thr2=np.full((1, 1), np.inf), uniform_thr=True, blocks=np.zeros((6, 4, 2, 2)),
+        knks=np.zeros((6, 4, 2)), dirs=directions(), mass=1.0, spacing=spacing, width=width,
+    )  # fmt: skip
+
+
+def pair_list(cand, offsets, partners, fast=None, grid=NO_GRID):
+    """A PairList of given partners (no skins: the drift check is not under test)."""
+    fast = np.zeros(0, np.int64) if fast is None else fast
+    return with_outputs(
+        cand, offsets, partners, fast, grid, np.zeros((len(cand), 2)), np.ones(len(cand))
+    )
 
 
 @pytest.fixture(scope="module")
@@ -42,18 +81,7 @@ def test_bond_forces_match_reference_and_break_the_same_bonds(net_and_sample):
     u = rng.normal(scale=6e-9, size=(net.n, 2))  # large enough that some bonds break
     thr = net.threshold_j
     f, intact = np.zeros((net.n, 2)), net.intact0.copy()
-    bond_forces(
-        u,
-        net.neighbour,
-        net.tri_mask,
-        intact,
-        2 * thr,  # the kernel takes 2 U_s
-        net.uniform_threshold,
-        net.blocks,
-        net.knks,
-        net.directions,
-        f,
-    )
+    bond_forces(particles(u, intact, f), net.record)  # the record holds 2 U_s
     f_ref, intact_ref = bond_forces_ref(
         u, net.neighbour, net.tri_mask, net.intact0, thr, net.blocks, net.knks, net.directions
     )
@@ -69,18 +97,7 @@ def test_both_ends_of_a_bond_agree(net_and_sample):
     net, _ = net_and_sample
     u = np.random.default_rng(1).normal(scale=6e-9, size=(net.n, 2))
     intact = net.intact0.copy()
-    bond_forces(
-        u,
-        net.neighbour,
-        net.tri_mask,
-        intact,
-        2 * net.threshold_j,
-        net.uniform_threshold,
-        net.blocks,
-        net.knks,
-        net.directions,
-        np.zeros((net.n, 2)),
-    )
+    bond_forces(particles(u, intact), net.record)
     i, k = np.nonzero(net.neighbour >= 0)
     j = net.neighbour[i, k]
     here = (intact[i] >> k) & 1
@@ -92,9 +109,7 @@ def test_bond_virial_matches_reference(net_and_sample):
     net, _ = net_and_sample
     u = np.random.default_rng(2).normal(scale=1e-9, size=(net.n, 2))
     out = np.zeros((net.n, 3))
-    bond_virial(
-        u, net.neighbour, net.tri_mask, net.intact0, net.blocks, net.directions, net.spacing_m, out
-    )
+    bond_virial(particles(u, net.intact0), net.record, out)
     ref = np.zeros((net.n, 3))
     for i in range(net.n):
         for k in range(6):
@@ -119,7 +134,7 @@ def test_bond_energy_matches_half_u_k_u(net_and_sample):
         intact[a] &= ~np.uint8(1 << b)
         intact[net.neighbour[a, b]] &= ~np.uint8(1 << ((b + 3) % 6))
     out = np.empty(net.n)
-    bond_energy(u, net.neighbour, net.tri_mask, intact, net.blocks, out)
+    bond_energy(particles(u, intact), net.record, out)
     f = np.zeros((net.n, 2))
     for a in range(net.n):
         for b in range(6):
@@ -191,28 +206,16 @@ def test_contact_forces_match_reference():
     offsets, partners = build_pairs(xy, cand, np.full(len(cand), 1.3), width, cand, nbr)
     assert near not in partners[offsets[0] : offsets[1]]
     f = np.zeros((n, 2))
-    power, energy, vir = np.zeros(n), np.zeros(n), np.zeros((n, 3))
     kn, mu, cap = 2.0, 0.3, 0.5
+    pairs = pair_list(cand, offsets, partners)
     contact_forces(
-        xy,
-        np.zeros((n, 2)),
-        v,
-        cand,
-        offsets,
-        partners,
-        nbr,
-        intact,
-        kn,
-        mu,
-        cap,
-        1.0,
-        width,
-        f,
-        power,
-        energy,
-        vir,
+        particles(np.zeros((n, 2)), intact, f, v),
+        cloud_bonds(xy, nbr, width),
+        ContactLaw(kn=kn, mu=mu, c_cap=cap, kt=0.0),
+        pairs,
         True,
     )
+    power, energy = pairs.power, pairs.energy
     pairs_of = {int(i): partners[offsets[a] : offsets[a + 1]].tolist() for a, i in enumerate(cand)}
     ref = contact_ref(xy, v, pairs_of, nbr, intact, kn, mu, cap, 1.0, width)
     for i in range(n):
@@ -232,23 +235,10 @@ def test_friction_never_exceeds_coulomb_and_never_reverses_slip():
     for cap, expected in ((1e9, 0.3 * 2.0 * 0.1), (1e-3, 1e-3 * 50.0)):
         f = np.zeros((2, 2))
         contact_forces(
-            xy,
-            np.zeros((2, 2)),
-            v,
-            cand,
-            offsets,
-            partners,
-            nbr,
-            intact,
-            2.0,
-            0.3,
-            cap,
-            1.0,
-            100.0,
-            f,
-            np.zeros(2),
-            np.zeros(2),
-            np.zeros((2, 3)),
+            particles(np.zeros((2, 2)), intact, f, v),
+            cloud_bonds(xy, nbr, 100.0),
+            ContactLaw(kn=2.0, mu=0.3, c_cap=cap, kt=0.0),
+            pair_list(cand, offsets, partners),
             False,
         )
         assert f[0, 0] == pytest.approx(-2.0 * 0.1)  # repulsion kn (l - r)
@@ -268,11 +258,16 @@ def test_max_drift_ratio():
     """(drift / half skin)² of the worst candidate, each against its own half skin."""
     x0 = np.zeros((4, 2))
     u = np.array([[0.0, 0.0], [3.0, 4.0], [1.0, 0.0], [0.0, 0.0]])
-    ones = np.ones(3)
-    assert max_drift_ratio2(x0, u, np.array([0, 1, 2]), np.zeros((3, 2)), ones) == 25.0
+    p, b = particles(u, np.zeros(4, np.uint8)), cloud_bonds(x0, np.full((4, 6), -1, np.int32), 1e3)
+    cand, e = np.array([0, 1, 2]), np.zeros(0, np.int64)
+
+    def drift_ratio2(half_skin2):
+        pairs = with_outputs(cand, e, e, e, NO_GRID, np.zeros((3, 2)), half_skin2)
+        return max_drift_ratio2(p, b, pairs)
+
+    assert drift_ratio2(np.ones(3)) == 25.0
     # candidate 1 drifted 5 with a half skin² of 100: the slow candidate 2 decides
-    wide = np.array([1.0, 100.0, 0.5])
-    assert max_drift_ratio2(x0, u, np.array([0, 1, 2]), np.zeros((3, 2)), wide) == 2.0
+    assert drift_ratio2(np.array([1.0, 100.0, 0.5])) == 2.0
 
 
 def test_count_broken_bonds_matches_reference(net_and_sample):
@@ -309,23 +304,12 @@ def test_slot_contacts_match_reference(net_and_sample):
     f = np.zeros((net.n, 2))
     power, energy = np.zeros(net.n), np.zeros(net.n)
     total = slot_contacts(
-        u,
-        v,
-        net.neighbour,
-        net.intact0,
-        intact,
-        net.directions,
-        kn,
-        mu,
-        cap,
-        net.spacing_m,
-        f,
-        power,
-        energy,
+        particles(u, intact, f, v),
+        net.record,
+        ContactLaw(kn=kn, mu=mu, c_cap=cap, kt=0.0),
+        SlotContacts(power=power, energy=energy, stick=np.zeros((net.n, 6))),
         np.zeros((1, 3)),
         False,
-        np.zeros((net.n, 6)),
-        0.0,
         1e-11,
         True,
     )
@@ -352,7 +336,13 @@ def test_kick_drift_matches_reference_and_flushes_subnormal_tails():
     v_ref[np.abs(v_ref) <= 1e-20] = 0.0
     u_ref = u_ref + 0.1 * v_ref
     u_ref[np.abs(u_ref) <= 1e-30] = 0.0
-    kick_drift(u, v, f, 0.5, 0.1, mask, vd, 1e-30, 1e-20)
+    drive = Drive(
+        driven=np.array([5]), mask=mask, velocity=vd, push=0.0, inv_mass=0.0,
+        dashpot=np.zeros(0, np.int64), dashpot_c=np.zeros(2),
+    )  # fmt: skip
+    kick_drift(
+        particles(u, np.zeros(50, np.uint8), f, v), drive, 0.5, Stepping(0.1, 1e-30, 1e-20, 1)
+    )
     assert np.array_equal(v, v_ref) and np.array_equal(u, u_ref)
     assert u[0, 0] == 0.0 and v[1, 1] == 0.0
 
@@ -390,11 +380,10 @@ def test_fast_contacts_with_the_slow_pair_list_equal_every_pair_in_reach(grid_fr
     counts = np.zeros(n, np.int64)
     counts[slow] = np.diff(off_slow)
     offsets = np.concatenate([[0], np.cumsum(counts)])
-    kn, mu, cap = 2.0, 0.3, 0.5
+    law = ContactLaw(kn=2.0, mu=0.3, c_cap=0.5, kt=0.0)
+    kn, mu, cap = law.kn, law.mu, law.c_cap
     f = np.zeros((n, 2))
-    power, energy, vir = np.zeros(n), np.zeros(n), np.zeros((n, 3))
-    args = (nbr, kn, mu, cap, 1.0, width, f, power, energy, vir, True)
-    contact_forces(xy, np.zeros((n, 2)), v, cand, offsets, partners, nbr, intact, *args[1:])
+    p, b = particles(np.zeros((n, 2)), intact, f, v), cloud_bonds(xy, nbr, width)
     if grid_from == "fast_grid":
         grid = fast_grid(xy_build, slow, 1.0 + skin / 2, width)
     else:
@@ -403,8 +392,11 @@ def test_fast_contacts_with_the_slow_pair_list_equal_every_pair_in_reach(grid_fr
             xy_build, slow, reach, width, cand, nbr
         )
         assert cell_w >= 1 + skin
-        grid = (x_min, cell_w, nx, ny, start, slow[order])
-    total = fast_contacts(xy, np.zeros((n, 2)), v, cand, fast, *grid, *args)
+        grid = CellGrid(x_min, cell_w, nx, ny, start, slow[order])
+    pairs = pair_list(cand, offsets, partners, fast, grid)
+    contact_forces(p, b, law, pairs, True)
+    total = fast_contacts(p, b, law, pairs, True)
+    power, energy, vir = pairs.power, pairs.energy, pairs.virial
     everyone = {int(i): [j for j in range(n) if j != i] for i in cand}
     ref = contact_ref(xy, v, everyone, nbr, intact, kn, mu, cap, 1.0, width)
     for i in range(n):
@@ -416,11 +408,9 @@ def test_fast_contacts_with_the_slow_pair_list_equal_every_pair_in_reach(grid_fr
     # the same pairs all in one list: the same power and energy per candidate
     off_all, part_all = build_pairs(xy, cand, np.full(n, 1.0 + 1e-9), width, cand, nbr)
     f2 = np.zeros((n, 2))
-    p2, e2, v2 = np.zeros(n), np.zeros(n), np.zeros((n, 3))
-    contact_forces(
-        xy, np.zeros((n, 2)), v, cand, off_all, part_all, nbr, intact, kn, mu, cap, 1.0,
-        width, f2, p2, e2, v2, True,
-    )  # fmt: skip
+    all_pairs = pair_list(cand, off_all, part_all)
+    contact_forces(p._replace(f=f2), b, law, all_pairs, True)
+    p2, e2, v2 = all_pairs.power, all_pairs.energy, all_pairs.virial
     assert np.allclose(f, f2, rtol=1e-12, atol=1e-14)
     for got, want in ((power, p2), (energy, e2), (vir, v2)):
         assert np.allclose(got, want, rtol=1e-12, atol=1e-14)

@@ -3,14 +3,12 @@ momentum, the fracture criterion, the static modulus (MODEL.md §3, §4, §6, §
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 
 from lsmshock.config import load_config
-from lsmshock.kernels import integrate as ki
 from lsmshock.kernels.bonds import bond_forces
+from lsmshock.kernels.records import Bonds, Particles
 from lsmshock.loading import wave_speeds
 from lsmshock.sample import build_sample
 from lsmshock.solver import Simulation, TimeStepTooLarge
@@ -55,7 +53,7 @@ def front_speed(sim, component: int, steps: tuple[int, int]) -> tuple[float, flo
     fronts = []
     for n in steps:
         sim.advance(n)
-        x, vc = column_profile(sim, sim.v[:, component])
+        x, vc = column_profile(sim, sim.state.v[:, component])
         fronts.append((sim.time_s, front(x, vc, V_P / 2)))
     (t1, x1), (t2, x2) = fronts
     return (x2 - x1) / (t2 - t1), x2
@@ -75,7 +73,7 @@ def test_elastic_piston_front_speed_and_hugoniot_stress(plane):
 
 def test_shear_wave_speed():
     sim, cfg = piston_sim()
-    sim.load = dataclasses.replace(sim.load, v_drive=np.array([0.0, V_P]))
+    sim.drive.set_velocity([0.0, V_P])
     _, c_t = wave_speeds(cfg)
     speed, _ = front_speed(sim, 1, (900, 1800))
     assert speed == pytest.approx(c_t, rel=0.02)
@@ -91,7 +89,9 @@ def test_elastic_energy_balance_and_momentum():
         work = d["work_done_j"]
         assert work > 0
         assert d["kinetic_energy_j"] + d["elastic_energy_j"] == pytest.approx(work, rel=5e-3)
-        assert d["momentum_x_kg_m_s"] == pytest.approx(sim.acc[ki.ACC_IMPULSE_X], rel=1e-6)
+        assert d["momentum_x_kg_m_s"] == pytest.approx(
+            sim.state.accumulator("impulse_x_n_s"), rel=1e-6
+        )
 
 
 def two_particle_network():
@@ -106,7 +106,12 @@ def two_particle_network():
 def step_bond(u, intact, thr):
     nbr, tri, table, knks = two_particle_network()
     f = np.zeros((2, 2))
-    bond_forces(u, nbr, tri, intact, np.full((1, 1), 2 * thr), True, table, knks, directions(), f)
+    bonds = Bonds(
+        x0=np.array([[0.0, 0.0], [1e-6, 0.0]]), nbr=nbr, tri=tri, intact0=intact.copy(),
+        thr2=np.full((1, 1), 2 * thr), uniform_thr=True, blocks=table, knks=knks,
+        dirs=directions(), mass=1.0, spacing=1e-6, width=1.0,
+    )  # fmt: skip
+    bond_forces(Particles(u=u, v=np.zeros_like(u), f=f, intact=intact), bonds)
     return f
 
 
@@ -175,7 +180,7 @@ def test_virial_stress_of_the_seed_network_under_uniaxial_strain():
     )
     sim = Simulation(build_sample(cfg)[0], cfg)
     eps = 1e-3
-    sim.u[:, 0] = eps * sim.net.reference_m[:, 0]
+    sim.state.u[:, 0] = eps * sim.net.reference_m[:, 0]
     x = sim.net.reference_m[:, 0]
     s = sim.stress()[(x > 5e-6) & (x < 35e-6)].mean(axis=0)
     lam, mu = lame(250e9, 104e9, "stress")
@@ -191,8 +196,9 @@ def test_requested_dt_above_the_bound_is_refused():
 
 
 def test_dt_beyond_the_true_limit_is_caught_as_blowup():
-    sim, _ = piston_sim()
-    sim.dt_s = 2.0 * sim.dt_bound_s  # past omega_max dt = 2 (MODEL.md §7: ~120 ps)
+    at_bound, _ = piston_sim()
+    # past omega_max dt = 2 (MODEL.md §7: ~120 ps)
+    sim = Simulation(at_bound.sample, at_bound.cfg, dt_s=2.0 * at_bound.dt_bound_s)
     for _ in range(40):
         sim.advance(10)
         ok, why = sim.healthy()

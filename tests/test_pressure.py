@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import through_checkpoint
 
 from lsmshock.config import ConfigError, load_config
-from lsmshock.kernels import integrate as ki
 from lsmshock.loading import wave_speeds
 from lsmshock.sample import build_sample
 from lsmshock.sample.lattice import REGION_SAMPLE
@@ -54,7 +54,7 @@ def _piston(scene: list[str], v: float, tau_s: float = TAU_S) -> Simulation:
 
 def _total_momentum(sim: Simulation) -> float:
     """Σ m v_x over every particle, the plate's included (kg m/s)."""
-    return sim.net.mass_kg * float(np.sum(sim.v[:, 0]))
+    return sim.net.mass_kg * float(np.sum(sim.state.v[:, 0]))
 
 
 def _compression(sim: Simulation) -> tuple[np.ndarray, np.ndarray]:
@@ -74,7 +74,7 @@ def strip():
     while sim.time_s < T_END_S:
         sim.advance(round(1e-9 / sim.dt_s))
         rows.append(sim.diagnostics() | {"total_momentum": _total_momentum(sim)})
-        plate.append(float(sim.load.v_drive[0]) if len(sim.load.driven) else np.nan)
+        plate.append(float(sim.drive.velocity[0]) if sim.drive.held else np.nan)
     return sim, rows, np.array(plate)
 
 
@@ -102,7 +102,7 @@ def test_it_is_the_velocity_pistons_pulse_in_an_elastic_strip(strip):
     piston.advance(sim.step)
     p = _pressure_pa()
     area = sim.sample.width_m * sim.sample.thickness_m
-    assert piston.acc[ki.ACC_IMPULSE_X] / area == pytest.approx(p * TAU_S, rel=0.01)
+    assert piston.state.accumulator("impulse_x_n_s") / area == pytest.approx(p * TAU_S, rel=0.01)
     _, s = _compression(sim)
     _, s_piston = _compression(piston)
     assert np.abs(s - s_piston).max() < 0.35 * p
@@ -114,7 +114,7 @@ def test_the_momentum_is_the_applied_impulse_and_the_energy_balances(strip):
     sim, rows, _ = strip
     push = _pressure_pa() * sim.sample.width_m * sim.sample.thickness_m
     for r in rows:
-        pushed_s = min(r["step"], sim.release_step) * sim.dt_s
+        pushed_s = min(r["step"], sim.drive.release_step) * sim.dt_s
         assert r["total_momentum"] == pytest.approx(push * pushed_s, rel=1e-9)
         put_in = r["work_done_j"] + r["initial_kinetic_energy_j"]
         assert abs(r["unaccounted_energy_j"]) < 2e-3 * put_in
@@ -136,21 +136,21 @@ def test_the_impulse_does_not_depend_on_the_face():
     assert _total_momentum(piston) < 0.5 * impulse
 
 
-def test_a_run_resumed_during_or_after_the_pulse_follows_the_uninterrupted_one():
+def test_a_run_resumed_during_or_after_the_pulse_follows_the_uninterrupted_one(tmp_path):
     """The plate's velocity lives in the state (its particles'), so a checkpoint during
     the pulse resumes onto the same trajectory, as one after the release does."""
     p = _pressure_pa()
-    steps = _pressure(STRIP, p).release_step
+    steps = _pressure(STRIP, p).drive.release_step
     for before in (steps // 2, steps + 20):
         first = _pressure(STRIP, p)
         first.advance(before)
-        saved = {k: np.array(v) for k, v in first.state().items()}
+        saved = through_checkpoint(first, tmp_path / "checkpoint.npz")
         again = _pressure(STRIP, p)
-        again.load_state(saved)
+        again.restore(saved)
         first.advance(60, keep_pairs=True)
         again.advance(60, keep_pairs=True)
         assert again.state_sha256() == first.state_sha256()
-        assert again.acc[0] == first.acc[0]
+        assert again.state.acc["work_j"][0] == first.state.acc["work_j"][0]
 
 
 @pytest.mark.parametrize(

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import through_checkpoint
 
 from lsmshock.config import ConfigError, load_config
 from lsmshock.loading import wave_speeds
@@ -134,7 +135,7 @@ def test_the_release_keeps_the_energy_balance_and_the_momentum(pulse):
     assert after[0] == pytest.approx(impulse, rel=0.05)
 
 
-def test_a_run_resumed_across_the_release_follows_the_uninterrupted_one():
+def test_a_run_resumed_across_the_release_follows_the_uninterrupted_one(tmp_path):
     """A checkpoint taken before or after the release resumes onto the same trajectory as
     the run that went on (the piston goes free at the same step, and its kinetic energy
     is counted in the work once)."""
@@ -142,15 +143,15 @@ def test_a_run_resumed_across_the_release_follows_the_uninterrupted_one():
     for before in (steps - 30, steps + 20):
         first = _piston(TAU_S)
         first.advance(before)
-        saved = {k: np.array(v) for k, v in first.state().items()}
+        saved = through_checkpoint(first, tmp_path / "checkpoint.npz")
         again = _piston(TAU_S)
-        again.load_state(saved)
-        assert len(again.load.driven) == (len(first.load.driven))
+        again.restore(saved)
+        assert len(again.drive.driven) == (len(first.drive.driven))
         first.advance(50, keep_pairs=True)
         again.advance(50, keep_pairs=True)
-        assert len(again.load.driven) == 0
+        assert len(again.drive.driven) == 0
         assert again.state_sha256() == first.state_sha256()
-        assert again.acc[0] == first.acc[0]
+        assert again.state.acc["work_j"][0] == first.state.acc["work_j"][0]
 
 
 def test_a_pulse_duration_needs_a_piston():

@@ -17,7 +17,8 @@ from lsmshock.cli import app
 from lsmshock.config import load_config
 from lsmshock.io.frames_h5 import frame_count, read_frame
 from lsmshock.io.outdir import prepare_dir
-from lsmshock.workflows.run import SERIES_COLUMNS, run_directory
+from lsmshock.observables import SERIES_COLUMNS
+from lsmshock.workflows.run import run_directory
 from lsmshock.workflows.sample_dir import write_sample_dir
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -81,7 +82,7 @@ def test_run_directory_contract(reference_run):
         assert key in info, key
     with (out / "series.csv").open() as fh:
         rows = list(csv.DictReader(fh))
-    assert list(rows[0]) == SERIES_COLUMNS
+    assert tuple(rows[0]) == SERIES_COLUMNS
     assert int(rows[-1]["step"]) == info["step"] and len(rows) >= 6
     assert int(rows[-1]["broken_bonds"]) > 0  # 300 m/s breaks bonds
     total, every = info["steps_total"], round(1e-9 / info["dt_s"])

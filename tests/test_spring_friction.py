@@ -11,10 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import through_checkpoint
 
 from lsmshock.config import ConfigError, load_config
-from lsmshock.kernels import integrate as ki
 from lsmshock.kernels.contact import slot_contacts
+from lsmshock.kernels.records import ContactLaw, Particles, SlotContacts
 from lsmshock.network import build_network
 from lsmshock.sample import build_sample
 from lsmshock.solver import Simulation
@@ -31,10 +32,10 @@ def _net(sets: list[str]):
 def _call(net, u, v, intact, stick, kt, mu, dt, advance):
     f = np.zeros((net.n, 2))
     power, energy = np.zeros(net.n), np.zeros(net.n)
-    total = slot_contacts(
-        u, v, net.neighbour, net.intact0, intact, net.directions, net.contact_kn, mu, 1e-3,
-        net.spacing_m, f, power, energy, np.zeros((1, 3)), False, stick, kt, dt, advance,
-    )  # fmt: skip
+    p = Particles(u=u, v=v, f=f, intact=intact)
+    law = ContactLaw(kn=net.contact_kn, mu=mu, c_cap=1e-3, kt=kt)
+    slots = SlotContacts(power=power, energy=energy, stick=stick)
+    total = slot_contacts(p, net.record, law, slots, np.zeros((1, 3)), False, dt, advance)
     return f, power, energy, total
 
 
@@ -131,10 +132,11 @@ def test_a_contact_that_opens_books_what_its_spring_held():
     assert total == 0.0
 
 
-def test_the_capped_law_leaves_the_stretches_out_of_the_checkpoint():
-    capped = Simulation(*_scene([]))
-    spring = Simulation(*_scene([SPRING]))
-    assert "stick" not in capped.state() and "stick" in spring.state()
+def test_the_capped_law_leaves_the_stretches_out_of_the_checkpoint(tmp_path):
+    for sets, carried in (([], False), ([SPRING], True)):
+        through_checkpoint(Simulation(*_scene(sets)), tmp_path / "checkpoint.npz")
+        with np.load(tmp_path / "checkpoint.npz") as z:
+            assert ("stick" in z.files) == carried
 
 
 def _scene(sets):
@@ -173,23 +175,25 @@ def test_a_fracturing_run_keeps_newton_and_the_energy_balance(dense_run):
     sim = dense_run
     d = sim.diagnostics()
     assert d["broken_bonds"] > 500
-    assert sim.momentum_x() == pytest.approx(float(sim.acc[ki.ACC_IMPULSE_X]), rel=1e-9)
+    assert sim.momentum_x() == pytest.approx(
+        float(sim.state.accumulator("impulse_x_n_s")), rel=1e-9
+    )
     net = sim.net
-    i, k = np.nonzero(sim.stick)
+    i, k = np.nonzero(sim.state.stick)
     assert len(i) > 100
-    assert np.array_equal(sim.stick[i, k], sim.stick[net.neighbour[i, k], (k + 3) % 6])
+    assert np.array_equal(sim.state.stick[i, k], sim.state.stick[net.neighbour[i, k], (k + 3) % 6])
     put_in = d["work_done_j"] + d["initial_kinetic_energy_j"]
     assert 0 < d["unaccounted_energy_j"] < 0.05 * put_in
 
 
-def test_a_resumed_run_carries_the_stretches(dense_run):
+def test_a_resumed_run_carries_the_stretches(dense_run, tmp_path):
     cfg = dense_run.cfg
     first = Simulation(build_sample(cfg)[0], cfg)
     first.advance(200)
-    saved = {k: np.array(v) for k, v in first.state().items()}
-    assert np.count_nonzero(saved["stick"]) > 0
+    saved = through_checkpoint(first, tmp_path / "checkpoint.npz")
+    assert np.count_nonzero(saved.stick) > 0
     again = Simulation(build_sample(cfg)[0], cfg)
-    again.load_state(saved)
+    again.restore(saved)
     first.advance(100, keep_pairs=True)
     again.advance(100, keep_pairs=True)
     assert again.state_sha256() == first.state_sha256()

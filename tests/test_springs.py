@@ -7,8 +7,8 @@ import pytest
 from reference import fe_global_stiffness
 
 from lsmshock.config import load_config
-from lsmshock.kernels.bonds import bond_forces
 from lsmshock.network import build_network
+from lsmshock.observables import bond_forces_at
 from lsmshock.sample import build_sample
 from lsmshock.springs import (
     TRI_LEFT,
@@ -71,21 +71,8 @@ def porous(plane="stress"):
 
 
 def forces(net, u):
-    f = np.zeros_like(u)
-    inf = np.full((1, 1), np.inf)
-    bond_forces(
-        u,
-        net.neighbour,
-        net.tri_mask,
-        net.intact0.copy(),
-        inf,
-        True,
-        net.blocks,
-        net.knks,
-        net.directions,
-        f,
-    )
-    return f
+    """Bond forces (n, 2) N at displacements u, nothing broken."""
+    return bond_forces_at(net, u, net.intact0)
 
 
 @pytest.mark.parametrize("plane", ["stress", "strain"])

@@ -52,9 +52,9 @@ def run(trap_m: float, end: str) -> tuple[np.ndarray, np.ndarray, float]:
     momentum, speed = [], []
     while sim.time_s < DURATION_S:
         sim.advance(per_ns)
-        momentum.append(sim.net.mass_kg * sim.v[sample, 0].sum())
-        speed.append(np.abs(sim.v[sample, 0]).mean())
-    return np.array(momentum), np.array(speed), sim.net.mass_kg * sim.v[trap, 0].sum()
+        momentum.append(sim.net.mass_kg * sim.state.v[sample, 0].sum())
+        speed.append(np.abs(sim.state.v[sample, 0]).mean())
+    return np.array(momentum), np.array(speed), sim.net.mass_kg * sim.state.v[trap, 0].sum()
 
 
 @pytest.fixture(scope="module")

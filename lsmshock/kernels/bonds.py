@@ -23,9 +23,13 @@ from lsmshock.kernels import njit
 
 
 @njit(parallel=True, contract=True)
-def bond_forces(u, nbr, tri, intact, thr2, uniform_thr, blocks, knks, dirs, f):
-    """Write bond forces into ``f`` (n, 2); clear the ``intact`` bits of bonds that break.
-    ``thr2``: twice the thresholds, 2 U_s (J), per slot (n, 6) or (1, 1) if uniform."""
+def bond_forces(p, b):
+    """Write bond forces into ``p.f`` (n, 2); clear the ``p.intact`` bits of bonds that
+    break. ``p``: Particles, ``b``: Bonds (``b.thr2``: twice the thresholds, 2 U_s (J),
+    per slot (n, 6) or (1, 1) if ``b.uniform_thr``)."""
+    u, f, intact = p.u, p.f, p.intact
+    nbr, tri, thr2, uniform_thr = b.nbr, b.tri, b.thr2, b.uniform_thr
+    blocks, knks, dirs = b.blocks, b.knks, b.dirs
     n = u.shape[0]
     for i in prange(n):
         fx = 0.0
@@ -57,10 +61,11 @@ def bond_forces(u, nbr, tri, intact, thr2, uniform_thr, blocks, knks, dirs, f):
 
 
 @njit(parallel=True)
-def bond_energy(u, nbr, tri, intact, blocks, out):
+def bond_energy(p, b, out):
     """e_i = −½ u_i · Σ_k S[k, m] (u_j − u_i) over intact slots into ``out`` (n,) (J):
     Σ_i e_i = ½ uᵀ K u, the elastic energy, while K is symmetric (MODEL.md §3a). Per
     particle, so a serial sum of ``out`` rounds the same for any thread count."""
+    u, intact, nbr, tri, blocks = p.u, p.intact, b.nbr, b.tri, b.blocks
     for i in prange(u.shape[0]):
         fx = 0.0
         fy = 0.0
@@ -94,9 +99,18 @@ def count_broken_slots(intact0, intact):
 
 
 @njit(parallel=True)
-def bond_virial(u, nbr, tri, intact, blocks, dirs, spacing, out):
+def bond_virial(p, b, out):
     """Σ_j r_ij ⊗ f_ij per particle over intact bonds, as (xx, yy, xy) in ``out`` (n, 3),
     r_ij = l n_k + u_j − u_i the current bond vector (N m). No fracture check here."""
+    u, intact, nbr, tri, blocks, dirs, spacing = (
+        p.u,
+        p.intact,
+        b.nbr,
+        b.tri,
+        b.blocks,
+        b.dirs,
+        b.spacing,
+    )
     n = u.shape[0]
     for i in prange(n):
         sxx = 0.0

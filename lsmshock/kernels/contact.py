@@ -208,31 +208,16 @@ def _search(a, xy, cand, reach, cell, start, nx, ny, xs, ys, rs, js, width, ids,
 
 
 @njit(parallel=True)
-def contact_forces(
-    x0,
-    u,
-    v,
-    cand,
-    offsets,
-    partners,
-    nbr,
-    intact,
-    kn,
-    mu,
-    c_cap,
-    spacing,
-    width,
-    f,
-    power,
-    energy,
-    virial,
-    want_virial,
-):
-    """Add contact forces to ``f`` for candidates (their pair lists hold no lattice
-    neighbours: those are ``slot_contacts``'); per candidate write the friction power
-    dissipated (W, half of each pair) into ``power`` and the contact energy (J, half of
-    ½ kn (l − r)² per pair) into ``energy``; with ``want_virial`` also Σ_j r_ij ⊗ f_ij as
-    (xx, yy, xy) into ``virial`` (c, 3)."""
+def contact_forces(p, b, law, pairs, want_virial):
+    """Add contact forces to ``p.f`` for the candidates of ``pairs`` (their lists hold no
+    lattice neighbours: those are ``slot_contacts``'); per candidate write the friction
+    power dissipated (W, half of each pair) into ``pairs.power`` and the contact energy
+    (J, half of ½ kn (l − r)² per pair) into ``pairs.energy``; with ``want_virial`` also
+    Σ_j r_ij ⊗ f_ij as (xx, yy, xy) into ``pairs.virial`` (c, 3)."""
+    x0, u, v, f = b.x0, p.u, p.v, p.f
+    cand, offsets, partners = pairs.cand, pairs.offsets, pairs.partners
+    power, energy, virial = pairs.power, pairs.energy, pairs.virial
+    kn, mu, c_cap, spacing, width = law.kn, law.mu, law.c_cap, b.spacing, b.width
     for a in prange(cand.shape[0]):
         i = cand[a]
         xi = x0[i, 0] + u[i, 0]
@@ -244,8 +229,8 @@ def contact_forces(
         wxx = 0.0
         wyy = 0.0
         wxy = 0.0
-        for p in range(offsets[a], offsets[a + 1]):
-            j = partners[p]
+        for q in range(offsets[a], offsets[a + 1]):
+            j = partners[q]
             rx = x0[j, 0] + u[j, 0] - xi
             ry = x0[j, 1] + u[j, 1] - yi
             ry -= width * math.floor(ry / width + 0.5)
@@ -288,9 +273,10 @@ def candidate_state(x0, u, v, cand):
 
 
 @njit(parallel=True)
-def max_drift_ratio2(x0, u, cand, ref, half_skin2):
+def max_drift_ratio2(p, b, pairs):
     """Largest (displacement since the pair list was built / half its skin)² over the
     candidates: above 1, some pair may have come into contact unlisted."""
+    x0, u, cand, ref, half_skin2 = b.x0, p.u, pairs.cand, pairs.ref, pairs.half_skin2
     m = 0.0
     for a in prange(cand.shape[0]):
         i = cand[a]
@@ -301,39 +287,20 @@ def max_drift_ratio2(x0, u, cand, ref, half_skin2):
 
 
 @njit(parallel=True)
-def slot_contacts(
-    u,
-    v,
-    nbr,
-    intact0,
-    intact,
-    dirs,
-    kn,
-    mu,
-    c_cap,
-    spacing,
-    f,
-    power,
-    energy,
-    virial,
-    want_virial,
-    stick,
-    kt,
-    dt,
-    advance,
-):
+def slot_contacts(p, b, law, slots, virial, want_virial, dt, advance):
     """Contact between the two ends of every broken bond, from the slot table.
 
     A broken bond's partners touch from the step it breaks, before any pair-list
     rebuild: a stale list would let them overlap unseen and then push them apart with
     a large kn (l − r) at the next rebuild, creating energy. The bond vector is the
-    lattice one, l n_k + u_j − u_i (no periodic image needed). Adds to ``f``; writes the
-    friction power (W, half per pair) and contact energy (J, half per pair) of each
-    particle with a broken bond into ``power`` and ``energy`` (and with ``want_virial``
-    Σ_j r_ij ⊗ f_ij as (xx, yy, xy) into ``virial`` (n, 3)); returns the total power.
+    lattice one, l n_k + u_j − u_i (no periodic image needed). Adds to ``p.f``; writes
+    the friction power (W, half per pair) and contact energy (J, half per pair) of each
+    particle with a broken bond into ``slots.power`` and ``slots.energy`` (and with
+    ``want_virial`` Σ_j r_ij ⊗ f_ij as (xx, yy, xy) into ``virial`` (n, 3)); returns the
+    total power.
 
-    Friction: with ``kt`` = 0 the capped law of ``pair_force``. With ``kt`` > 0 a
-    spring-slider with memory (contact.friction_law = "spring"): ``stick[i, k]`` (m) is
+    Friction: with ``law.kt`` = 0 the capped law of ``pair_force``. With ``kt`` > 0 a
+    spring-slider with memory (contact.friction_law = "spring"): ``slots.stick[i, k]`` (m) is
     the tangential spring's stretch s, t̂ = r̂ turned +90°,
 
         s ← s + (w · t̂) Δt  (``advance``; else s as stored),  s ← clip(s, ± μ f_n / kt),
@@ -351,6 +318,10 @@ def slot_contacts(
     Both ends see r, w and t̂ negated, so they keep bitwise-equal s and exert opposite
     forces. A new contact starts with s = 0: the bond's shear load is not handed over.
     """
+    u, v, f, intact = p.u, p.v, p.f, p.intact
+    nbr, intact0, dirs, spacing = b.nbr, b.intact0, b.dirs, b.spacing
+    kn, mu, c_cap, kt = law.kn, law.mu, law.c_cap, law.kt
+    power, energy, stick = slots.power, slots.energy, slots.stick
     total = 0.0
     for i in prange(u.shape[0]):
         lost = np.int64(intact0[i]) & ~np.int64(intact[i])

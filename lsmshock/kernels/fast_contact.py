@@ -29,6 +29,7 @@ import numpy as np
 
 from lsmshock.kernels import njit
 from lsmshock.kernels.contact import bin_cells, pair_force
+from lsmshock.kernels.records import CellGrid
 
 FAST_MAX = 256  # fast candidates served here; any beyond (slower) keep a clipped skin
 
@@ -42,24 +43,25 @@ def fast_grid(ref, slow, cell_min, width):
     half skin); the solver instead reuses the pair list's wider cells
     (``contact.build_pairs_cells``), and the tests check ``fast_contacts`` on both.
 
-    Returns (x_min, cell_w, nx, ny, start, order): candidate positions of cell q = cy nx +
-    cx are ``order[start[q]:start[q + 1]]``.
+    Returns a CellGrid: candidate positions of cell q = cy nx + cx are
+    ``order[start[q]:start[q + 1]]``.
     """
     if slow.shape[0] == 0:
-        return 0.0, cell_min, 1, 1, np.zeros(2, np.int64), np.zeros(0, np.int64)
+        return CellGrid(0.0, cell_min, 1, 1, np.zeros(2, np.int64), np.zeros(0, np.int64))
     xmin, cell_w, nx, ny, _, start, order = bin_cells(ref, slow, cell_min, width)
-    return xmin, cell_w, nx, ny, start, slow[order]
+    return CellGrid(xmin, cell_w, nx, ny, start, slow[order])
 
 
 @njit()
-def _touch(
-    a, b, x0, u, v, cand, nbr, kn, mu, c_cap, spacing, width, f, power, energy, virial, want_virial
-):
-    """Contact of candidates a and b (positions in ``cand``) if closer than l and not
-    lattice neighbours: forces on both, half the power and energy to each; returns the
-    pair's friction power (W)."""
-    i = cand[a]
-    j = cand[b]
+def _touch(a, c, p, b, law, pairs, want_virial):
+    """Contact of candidates a and c (positions in ``pairs.cand``) if closer than l and
+    not lattice neighbours: forces on both, half the power and energy to each; returns
+    the pair's friction power (W)."""
+    x0, u, v, f, nbr = b.x0, p.u, p.v, p.f, b.nbr
+    power, energy, virial = pairs.power, pairs.energy, pairs.virial
+    kn, mu, c_cap, spacing, width = law.kn, law.mu, law.c_cap, b.spacing, b.width
+    i = pairs.cand[a]
+    j = pairs.cand[c]
     rx = x0[j, 0] + u[j, 0] - x0[i, 0] - u[i, 0]
     ry = x0[j, 1] + u[j, 1] - x0[i, 1] - u[i, 1]
     ry -= width * math.floor(ry / width + 0.5)
@@ -76,7 +78,7 @@ def _touch(
     f[i, 1] += py
     f[j, 0] -= px
     f[j, 1] -= py
-    for e in (a, b):
+    for e in (a, c):
         power[e] += 0.5 * pp
         energy[e] += 0.5 * pe
         if want_virial:
@@ -87,33 +89,14 @@ def _touch(
 
 
 @njit()
-def fast_contacts(
-    x0,
-    u,
-    v,
-    cand,
-    fast,
-    grid_x0,
-    cell_w,
-    nx,
-    ny,
-    start,
-    order,
-    nbr,
-    kn,
-    mu,
-    c_cap,
-    spacing,
-    width,
-    f,
-    power,
-    energy,
-    virial,
-    want_virial,
-):
-    """Add the contacts of the fast candidates (``fast``: positions in ``cand``) to ``f``,
-    and add their power (W), energy (J) and, with ``want_virial``, virial (N m) to the
-    per-candidate arrays ``contact_forces`` wrote; returns the friction power of these pairs (W)."""
+def fast_contacts(p, b, law, pairs, want_virial):
+    """Add the contacts of the fast candidates (``pairs.fast``: positions in
+    ``pairs.cand``, searched in ``pairs.grid``) to ``p.f``, and add their power (W),
+    energy (J) and, with ``want_virial``, virial (N m) to the per-candidate arrays
+    ``contact_forces`` wrote; returns the friction power of these pairs (W)."""
+    x0, u, cand, fast, width = b.x0, p.u, pairs.cand, pairs.fast, b.width
+    grid_x0, cell_w, nx, ny = pairs.grid.x0, pairs.grid.cell_w, pairs.grid.nx, pairs.grid.ny
+    start, order = pairs.grid.start, pairs.grid.order
     total = 0.0
     for q in range(fast.shape[0]):
         a = fast[q]
@@ -129,13 +112,7 @@ def fast_contacts(
             for qx in range(max(cx - 1, 0), min(cx + 2, nx)):
                 cell = qy * nx + qx
                 for s in range(start[cell], start[cell + 1]):
-                    total += _touch(
-                        a, order[s], x0, u, v, cand, nbr, kn, mu, c_cap, spacing, width,
-                        f, power, energy, virial, want_virial,
-                    )  # fmt: skip
+                    total += _touch(a, order[s], p, b, law, pairs, want_virial)
         for q2 in range(q + 1, fast.shape[0]):
-            total += _touch(
-                a, fast[q2], x0, u, v, cand, nbr, kn, mu, c_cap, spacing, width,
-                f, power, energy, virial, want_virial,
-            )  # fmt: skip
+            total += _touch(a, fast[q2], p, b, law, pairs, want_virial)
     return total

@@ -3,8 +3,8 @@
 Order of one step (MODEL.md §7), with h = Δt / 2m:
 
 1. v ← v + h f;  driven particles: v ← v_drive;  u ← u + Δt v (a pressure-driven plate
-   first kicks its own velocity: V ← V + (Δt / 2M)(p W t + F_x), ``push`` = p W t,
-   ``drive_inv_mass`` = 1/M, 0 for a velocity piston)
+   first kicks its own velocity: V ← V + (Δt / 2M)(p W t + F_x), ``drive.push`` = p W t,
+   ``drive.inv_mass`` = 1/M, 0 for a velocity piston)
 2. f ← bond forces (fracture check inside) + contact between the ends of broken bonds
    (from the slot table) + contact of other candidate pairs (pair list; the few fast
    candidates searched afresh, kernels/fast_contact.py) + dashpot −c v
@@ -33,24 +33,13 @@ from lsmshock.kernels.bonds import bond_forces, count_broken_slots
 from lsmshock.kernels.contact import contact_forces, max_drift_ratio2, slot_contacts
 from lsmshock.kernels.fast_contact import fast_contacts
 
-# slots of the float64 accumulator array ``acc`` carried between chunks (and checkpoints)
-ACC_WORK = 0  # work done by the driven particles on the rest (J)
-ACC_DASHPOT = 1  # energy absorbed by the dashpot boundary (J)
-ACC_FRICTION = 2  # energy dissipated by contact friction (J)
-ACC_BROKEN_SLOTS = 3  # broken slots since the start (2 per bond)
-ACC_DRIVE_FX = 4  # x force on the driven particles at the last step (N)
-ACC_SINCE_BUILD = 5  # steps since the contact pair list was built
-ACC_BROKEN_AT_BUILD = 6  # broken slots when the pair list was built
-ACC_IMPULSE_X = 7  # impulse given by the driven particles to the rest (N s)
-ACC_IMPULSE_Y = 8
-ACC_DRIVE_FY = 9  # y force on the driven particles at the last step (N)
-N_ACC = 10
 STOP_DONE, STOP_REBUILD = 0, 1
 
 
 @njit(parallel=True)
-def kick(v, f, h, driven_mask, v_drive):
-    """v ← v + h f, driven particles v ← v_drive."""
+def kick(p, drive, h):
+    """v ← v + h f, driven particles v ← v_drive (``p``: Particles, ``drive``: Drive)."""
+    v, f, driven_mask, v_drive = p.v, p.f, drive.mask, drive.velocity
     for i in prange(v.shape[0]):
         if driven_mask[i]:
             v[i, 0] = v_drive[0]
@@ -61,14 +50,16 @@ def kick(v, f, h, driven_mask, v_drive):
 
 
 @njit(parallel=True)
-def kick_drift(u, v, f, h, dt, driven_mask, v_drive, u_tiny, v_tiny):
-    """v ← v + h f (driven: v ← v_drive), then u ← u + Δt v, in one pass.
+def kick_drift(p, drive, h, ctl):
+    """v ← v + h f (driven: v ← v_drive), then u ← u + Δt v, in one pass (Δt = ctl.dt).
 
-    Components below ``u_tiny`` / ``v_tiny`` (set 24 orders of magnitude below the
-    lattice's scales) are set to zero: the exponential tail ahead of a front otherwise
-    underflows into subnormal numbers, on which every operation is ~50x slower (it
-    doubled the cost of a whole step on a 1e6 lattice).
+    Components below ``ctl.u_tiny`` / ``ctl.v_tiny`` (set 24 orders of magnitude below
+    the lattice's scales) are set to zero: the exponential tail ahead of a front
+    otherwise underflows into subnormal numbers, on which every operation is ~50x slower
+    (it doubled the cost of a whole step on a 1e6 lattice).
     """
+    u, v, f, driven_mask, v_drive = p.u, p.v, p.f, drive.mask, drive.velocity
+    dt, u_tiny, v_tiny = ctl.dt, ctl.u_tiny, ctl.v_tiny
     for i in prange(v.shape[0]):
         for c in range(2):
             if driven_mask[i]:
@@ -96,8 +87,8 @@ def velocity_sums(v, not_driven):
 
 
 @njit()
-def _drive_force(f, driven):
-    """The force the rest exerts on the driven set."""
+def drive_force(f, driven):
+    """(F_x, F_y), the force the rest exerts on the driven set (N)."""
     fx = 0.0
     fy = 0.0
     for a in range(driven.shape[0]):
@@ -107,8 +98,8 @@ def _drive_force(f, driven):
 
 
 @njit()
-def _dashpot(v, f, dash_idx, dash_c):
-    """f −= c v on the absorbing boundary; returns the power absorbed (W)."""
+def dashpot(v, f, dash_idx, dash_c):
+    """f −= c v on the absorbing boundary; returns the power absorbed Σ c v² (W)."""
     p = 0.0
     for a in range(dash_idx.shape[0]):
         i = dash_idx[a]
@@ -119,160 +110,54 @@ def _dashpot(v, f, dash_idx, dash_c):
 
 
 @njit()
-def run_steps(
-    nsteps,
-    dt,
-    mass,
-    x0,
-    u,
-    v,
-    f,
-    nbr,
-    tri,
-    intact,
-    intact0,
-    thr2,
-    uniform_thr,
-    blocks,
-    knks,
-    dirs,
-    driven,
-    driven_mask,
-    v_drive,
-    push,
-    drive_inv_mass,
-    dash_idx,
-    dash_c,
-    cand,
-    offsets,
-    partners,
-    fast,
-    grid_x0,
-    cell_w,
-    nx,
-    ny,
-    grid_start,
-    grid_order,
-    ref,
-    half_skin2,
-    rebuild_after,
-    kn,
-    mu,
-    c_cap,
-    spacing,
-    width,
-    power,
-    cenergy,
-    cvirial,
-    acc,
-    u_tiny,
-    v_tiny,
-    slot_power,
-    slot_energy,
-    stick,
-    kt,
-):
-    """Advance up to ``nsteps`` steps in place; returns (steps done, stop reason)."""
-    h = 0.5 * dt / mass
-    h_plate = 0.5 * dt * drive_inv_mass
-    has_contact = cand.shape[0] > 0
+def run_steps(nsteps, ctl, p, b, law, pairs, slots, drive, acc):
+    """Advance up to ``nsteps`` steps in place; returns (steps done, stop reason).
+
+    ``ctl`` Stepping, ``p`` Particles, ``b`` Bonds, ``law`` ContactLaw, ``pairs``
+    PairList, ``slots`` SlotContacts, ``drive`` Drive (kernels/records.py); ``acc`` the
+    accumulator record (records.ACC_DTYPE, shape (1,)).
+    """
+    dt = ctl.dt
+    a = acc[0]
+    f, v_drive, push = p.f, drive.velocity, drive.push
+    h = 0.5 * dt / b.mass
+    h_plate = 0.5 * dt * drive.inv_mass
+    has_contact = pairs.cand.shape[0] > 0
     reason = STOP_DONE
     done = nsteps
-    v_drive[0] += h_plate * (push + acc[ACC_DRIVE_FX])
-    kick_drift(u, v, f, h, dt, driven_mask, v_drive, u_tiny, v_tiny)
+    v_drive[0] += h_plate * (push + a.drive_fx_n)
+    kick_drift(p, drive, h, ctl)
     for step in range(nsteps):
         if step > 0:
-            v_drive[0] += 2.0 * h_plate * (push + acc[ACC_DRIVE_FX])
-            kick_drift(u, v, f, 2.0 * h, dt, driven_mask, v_drive, u_tiny, v_tiny)
-        bond_forces(u, nbr, tri, intact, thr2, uniform_thr, blocks, knks, dirs, f)
-        acc[ACC_FRICTION] += dt * slot_contacts(
-            u,
-            v,
-            nbr,
-            intact0,
-            intact,
-            dirs,
-            kn,
-            mu,
-            c_cap,
-            spacing,
-            f,
-            slot_power,
-            slot_energy,
-            cvirial,
-            False,
-            stick,
-            kt,
-            dt,
-            True,
-        )
+            v_drive[0] += 2.0 * h_plate * (push + a.drive_fx_n)
+            kick_drift(p, drive, 2.0 * h, ctl)
+        bond_forces(p, b)
+        a.friction_j += dt * slot_contacts(p, b, law, slots, pairs.virial, False, dt, True)
         if has_contact:
-            contact_forces(
-                x0,
-                u,
-                v,
-                cand,
-                offsets,
-                partners,
-                nbr,
-                intact,
-                kn,
-                mu,
-                c_cap,
-                spacing,
-                width,
-                f,
-                power,
-                cenergy,
-                cvirial,
-                False,
-            )
-            if fast.shape[0] > 0:
-                fast_contacts(
-                    x0,
-                    u,
-                    v,
-                    cand,
-                    fast,
-                    grid_x0,
-                    cell_w,
-                    nx,
-                    ny,
-                    grid_start,
-                    grid_order,
-                    nbr,
-                    kn,
-                    mu,
-                    c_cap,
-                    spacing,
-                    width,
-                    f,
-                    power,
-                    cenergy,
-                    cvirial,
-                    False,
-                )
-            acc[ACC_FRICTION] += power.sum() * dt
-        acc[ACC_DASHPOT] += _dashpot(v, f, dash_idx, dash_c) * dt
-        fx, fy = _drive_force(f, driven)
-        mean_fx = 0.5 * (acc[ACC_DRIVE_FX] + fx)  # trapezoid over the step
-        mean_fy = 0.5 * (acc[ACC_DRIVE_FY] + fy)
+            contact_forces(p, b, law, pairs, False)
+            if pairs.fast.shape[0] > 0:
+                fast_contacts(p, b, law, pairs, False)
+            a.friction_j += pairs.power.sum() * dt
+        a.dashpot_j += dashpot(p.v, f, drive.dashpot, drive.dashpot_c) * dt
+        fx, fy = drive_force(f, drive.driven)
+        mean_fx = 0.5 * (a.drive_fx_n + fx)  # trapezoid over the step
+        mean_fy = 0.5 * (a.drive_fy_n + fy)
         # v_drive is the drift velocity V(n+½) of the step (constant for a piston)
-        acc[ACC_WORK] -= (mean_fx * v_drive[0] + mean_fy * v_drive[1]) * dt
-        acc[ACC_IMPULSE_X] -= mean_fx * dt
-        acc[ACC_IMPULSE_Y] -= mean_fy * dt
-        acc[ACC_DRIVE_FX] = fx
-        acc[ACC_DRIVE_FY] = fy
-        acc[ACC_SINCE_BUILD] += 1
-        if acc[ACC_SINCE_BUILD] % rebuild_after == 0:
-            acc[ACC_BROKEN_SLOTS] = count_broken_slots(intact0, intact)
-            if acc[ACC_BROKEN_SLOTS] > acc[ACC_BROKEN_AT_BUILD]:
+        a.work_j -= (mean_fx * v_drive[0] + mean_fy * v_drive[1]) * dt
+        a.impulse_x_n_s -= mean_fx * dt
+        a.impulse_y_n_s -= mean_fy * dt
+        a.drive_fx_n = fx
+        a.drive_fy_n = fy
+        a.since_build += 1
+        if a.since_build % ctl.rebuild_after == 0:
+            a.broken_slots = count_broken_slots(b.intact0, p.intact)
+            if a.broken_slots > a.broken_at_build:
                 reason, done = STOP_REBUILD, step + 1
                 break
-        if has_contact and max_drift_ratio2(x0, u, cand, ref, half_skin2) > 1.0:
+        if has_contact and max_drift_ratio2(p, b, pairs) > 1.0:
             reason, done = STOP_REBUILD, step + 1
             break
-    v_drive[0] += h_plate * (push + acc[ACC_DRIVE_FX])
-    kick(v, f, h, driven_mask, v_drive)
-    acc[ACC_BROKEN_SLOTS] = count_broken_slots(intact0, intact)
+    v_drive[0] += h_plate * (push + a.drive_fx_n)
+    kick(p, drive, h)
+    a.broken_slots = count_broken_slots(b.intact0, p.intact)
     return done, reason

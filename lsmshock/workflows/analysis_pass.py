@@ -20,6 +20,7 @@ from lsmshock.analysis import damage as dmg
 from lsmshock.analysis import fields, gauges, profiles
 from lsmshock.analysis import voids as vds
 from lsmshock.config import Config
+from lsmshock.frames import FIELDS
 from lsmshock.io.frames_h5 import frame_times, iter_frames
 from lsmshock.io.sample_h5 import read_sample
 from lsmshock.network import build_network
@@ -27,7 +28,7 @@ from lsmshock.sample import Sample
 from lsmshock.sample.lattice import REGION_SAMPLE
 from lsmshock.schema import ConfigError
 
-FRAME_FIELDS = ["position_m", "velocity_m_s", "stress_pa", "damage", "bond_state"]
+FRAME_FIELDS = list(FIELDS)  # the fields every run writes (frames.py)
 
 
 @dataclass(frozen=True, eq=False)

@@ -21,35 +21,19 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from lsmshock.config import Config, config_to_toml, load_config
+from lsmshock.frames import frame_fields
 from lsmshock.io.checkpoint import load_checkpoint, save_checkpoint
-from lsmshock.io.frames_h5 import FieldSpec, FrameWriter
+from lsmshock.io.frames_h5 import FrameWriter
 from lsmshock.io.outdir import write_json, write_text
 from lsmshock.io.provenance import versions
 from lsmshock.io.sample_h5 import read_sample
 from lsmshock.io.series_csv import SeriesWriter
 from lsmshock.io.xdmf import write_xdmf
+from lsmshock.observables import SERIES_COLUMNS, contact_candidates
 from lsmshock.solver import Simulation
 
 EXIT = {"completed": 0, "failed": 1, "blowup": 3, "interrupted": 130}
-SERIES_COLUMNS = [
-    "time_s",
-    "step",
-    "kinetic_energy_j",
-    "elastic_energy_j",
-    "work_done_j",
-    "initial_kinetic_energy_j",
-    "dissipated_energy_j",
-    "unaccounted_energy_j",
-    "broken_bonds",
-    "broken_gb_bonds",
-    "momentum_x_kg_m_s",
-    "piston_force_n",
-    "rear_velocity_m_s",
-    "contact_candidates",
-]
 
 
 class ResumeMismatch(Exception):
@@ -98,19 +82,6 @@ class Schedule:
 
 def _next_multiple(step: int, every: int) -> int:
     return (step // every + 1) * every
-
-
-def frame_fields(cfg: Config) -> dict[str, FieldSpec]:
-    fields = {
-        "position_m": FieldSpec(2, np.float32, "m"),
-        "velocity_m_s": FieldSpec(2, np.float32, "m/s"),
-        "stress_pa": FieldSpec(3, np.float32, "Pa"),
-        "damage": FieldSpec(1, np.float32, "1"),
-        "bond_state": FieldSpec(1, np.uint8, "bitmask"),
-    }
-    if cfg.output.bond_forces:
-        fields["bond_force_n"] = FieldSpec(12, np.float32, "N")
-    return fields
 
 
 class _Stop:
@@ -172,17 +143,18 @@ def run_directory(
         "steps_total": sched.total,
     }
     fields = frame_fields(cfg)
+    specs = {name: f.spec for name, f in fields.items()}
     attrs = {"dt_s": sim.dt_s, "spacing_m": sample.spacing_m, "width_m": sample.width_m}
     if resume:
         state, meta = load_checkpoint(out / "checkpoint.npz")
-        sim.load_state(state)
-        frames = FrameWriter(out / "frames.h5", sample.n_particles, fields, attrs, resume=True)
+        sim.restore(state)
+        frames = FrameWriter(out / "frames.h5", sample.n_particles, specs, attrs, resume=True)
         frames.truncate(int(meta["n_frames"]))
         series = SeriesWriter(out / "series.csv", SERIES_COLUMNS, resume_step=sim.step)
         wall_before = float(meta["wall_s"])
         tell(f"resumed at step {sim.step} ({sim.time_s * 1e9:.2f} ns)")
     else:
-        frames = FrameWriter(out / "frames.h5", sample.n_particles, fields, attrs)
+        frames = FrameWriter(out / "frames.h5", sample.n_particles, specs, attrs)
         series = SeriesWriter(out / "series.csv", SERIES_COLUMNS)
         wall_before = 0.0
         series.append(sim.diagnostics())
@@ -227,7 +199,7 @@ def run_directory(
                     log.write(
                         f"frame {frames.n_frames - 1}: step {sim.step}, t = "
                         f"{sim.time_s * 1e9:.2f} ns, broken bonds {broken}, contact "
-                        f"candidates {len(sim.cand)}, wall {wall:.1f} s\n"
+                        f"candidates {contact_candidates(sim.state)}, wall {wall:.1f} s\n"
                     )
                     log.flush()
                 progress(
@@ -262,23 +234,14 @@ def run_directory(
 
 
 def _write_frame(sim: Simulation, frames: FrameWriter, out: Path, fields) -> None:
-    arrays = {
-        "position_m": sim.positions(),
-        "velocity_m_s": sim.v,
-        "stress_pa": sim.stress(),
-        "damage": sim.damage(),
-        "bond_state": sim.intact,
-    }
-    if "bond_force_n" in fields:
-        arrays["bond_force_n"] = sim.slot_forces().reshape(sim.net.n, 12)
-    frames.append(sim.step, sim.time_s, arrays)
+    frames.append(sim.step, sim.time_s, {name: f.take(sim) for name, f in fields.items()})
     write_xdmf(out / "frames.h5", out / "frames.xdmf")
 
 
 def _checkpoint(sim: Simulation, frames: FrameWriter, out: Path, wall: float) -> None:
-    save_checkpoint(
-        out / "checkpoint.npz", sim.state(), {"n_frames": frames.n_frames, "wall_s": wall}
-    )
+    meta = {"n_frames": frames.n_frames, "wall_s": wall}
+    spring = sim.stepper.law.kt > 0  # the capped law's stretches are all zero
+    save_checkpoint(out / "checkpoint.npz", sim.state, meta, with_stick=spring)
 
 
 def _finish(out, base, sim, status, message, stepped, stepping_s, wall, wall_before, frames, tell):

@@ -1,0 +1,63 @@
+"""What one frame of frames.h5 holds: the fields, their on-disk specs, and how each is
+taken from a Simulation. ``lsmshock run`` writes these; ``analyze`` reads them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from lsmshock import observables as obs
+from lsmshock.config import Config
+from lsmshock.io.frames_h5 import FieldSpec
+
+if TYPE_CHECKING:
+    from lsmshock.solver import Simulation
+
+
+@dataclass(frozen=True)
+class FrameField:
+    spec: FieldSpec
+    doc: str
+    take: Callable[[Simulation], np.ndarray]
+
+
+FIELDS: dict[str, FrameField] = {
+    "position_m": FrameField(
+        FieldSpec(2, np.float32, "m"), "current position x0 + u", lambda s: s.positions()
+    ),
+    "velocity_m_s": FrameField(FieldSpec(2, np.float32, "m/s"), "velocity", lambda s: s.state.v),
+    "stress_pa": FrameField(
+        FieldSpec(3, np.float32, "Pa"),
+        "virial stress (xx, yy, xy), tension positive (observables.stress)",
+        lambda s: s.stress(),
+    ),
+    "damage": FrameField(
+        FieldSpec(1, np.float32, "1"),
+        "broken / initial bonds of the particle",
+        lambda s: s.damage(),
+    ),
+    "bond_state": FrameField(
+        FieldSpec(1, np.uint8, "bitmask"),
+        "bit k set: the bond of slot k (direction 60° k) holds",
+        lambda s: s.state.intact,
+    ),
+}
+OPTIONAL: dict[str, FrameField] = {
+    "bond_force_n": FrameField(
+        FieldSpec(12, np.float32, "N"),
+        "force on the particle from each slot's bond, (fx, fy) x 6 (output.bond_forces)",
+        lambda s: obs.slot_forces(s.net, s.state).reshape(s.net.n, 12),
+    ),
+}
+
+
+def frame_fields(cfg: Config) -> dict[str, FrameField]:
+    """The fields a run of ``cfg`` writes, in order."""
+    out = dict(FIELDS)
+    if cfg.output.bond_forces:
+        out["bond_force_n"] = OPTIONAL["bond_force_n"]
+    return out

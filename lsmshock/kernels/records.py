@@ -1,0 +1,172 @@
+"""The records the kernels read and write: a few named tuples of arrays, and the
+accumulators as one typed NumPy record.
+
+Numba compiles (and caches) functions that take NamedTuples of arrays and numbers; a
+field is read by name, so no call can swap two floats of a long positional list. Each
+record is built in one place (the constructor named in its docstring); tests build
+them by keyword.
+
+One rule for the kernels: read a record's arrays into locals before a ``prange`` loop
+(``u = p.u``) and index the locals inside it. Numba 0.68 compiles ``p.u[i, 0] += x``
+inside a ``prange`` body and silently writes nothing; a serial loop is not affected.
+
+Units SI. n particles, c contact candidates, d driven particles, a dashpot particles.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+
+class Particles(NamedTuple):
+    """What the kernels advance, per particle (built by ``lsmshock.state.State``).
+
+    u (n, 2) f8 displacement from the reference position (m); v (n, 2) f8 velocity
+    (m/s); f (n, 2) f8 force of the last step (N); intact (n,) u1 bitmask of the
+    slots whose bond holds.
+    """
+
+    u: np.ndarray
+    v: np.ndarray
+    f: np.ndarray
+    intact: np.ndarray
+
+
+class Bonds(NamedTuple):
+    """The bond table and the lattice geometry, fixed for a run
+    (``lsmshock.network.Network.record``).
+
+    x0 (n, 2) reference positions (m); nbr (n, 6) i4 neighbour per slot (−1: none);
+    tri (n, 6) u1 tri-mask per slot; intact0 (n,) u1 slots bonded at the start;
+    thr2 twice the thresholds 2 U_s (J), (n, 6) f4 per slot or (1, 1) f8 when
+    ``uniform_thr``; blocks (6, 4, 2, 2) seed-law stiffness blocks S (N/m); knks
+    (6, 4, 2) their bond-frame (kn, ks) (N/m); dirs (6, 2) slot unit vectors;
+    mass (kg) per particle; spacing l (m); width (m), the y period.
+    """
+
+    x0: np.ndarray
+    nbr: np.ndarray
+    tri: np.ndarray
+    intact0: np.ndarray
+    thr2: np.ndarray
+    uniform_thr: bool
+    blocks: np.ndarray
+    knks: np.ndarray
+    dirs: np.ndarray
+    mass: float
+    spacing: float
+    width: float
+
+
+class ContactLaw(NamedTuple):
+    """Contact of unbonded particles (``lsmshock.contact.contact_law``).
+
+    kn (N/m) normal stiffness, f_n = kn (l − r); mu Coulomb coefficient; c_cap (N s/m)
+    the friction cap m / (12 T); kt (N/m) tangential spring of the spring-slider law of
+    broken bonds, 0 for the capped law.
+    """
+
+    kn: float
+    mu: float
+    c_cap: float
+    kt: float
+
+
+class CellGrid(NamedTuple):
+    """Cells of the slow candidates for the fast ones' search (kernels/fast_contact.py):
+    the points of cell q = cy nx + cx are ``order[start[q]:start[q + 1]]``."""
+
+    x0: float
+    cell_w: float
+    nx: int
+    ny: int
+    start: np.ndarray
+    order: np.ndarray
+
+
+class PairList(NamedTuple):
+    """The contact pair list and its per-candidate outputs (``lsmshock.contact.PairPolicy
+    .build``).
+
+    cand (c,) i8 candidate particles; offsets (c + 1,) i8 and partners (p,) i8: the CSR
+    partners of each; fast (q,) i8 positions in ``cand`` searched each step in ``grid``;
+    ref (c, 2) positions at the build (m); half_skin2 (c,) (half the skin)² (m²);
+    outputs of the last contact pass: power (c,) friction power (W), energy (c,)
+    contact energy (J), virial (c, 3) Σ r ⊗ f (N m).
+    """
+
+    cand: np.ndarray
+    offsets: np.ndarray
+    partners: np.ndarray
+    fast: np.ndarray
+    grid: CellGrid
+    ref: np.ndarray
+    half_skin2: np.ndarray
+    power: np.ndarray
+    energy: np.ndarray
+    virial: np.ndarray
+
+
+class SlotContacts(NamedTuple):
+    """State of the contacts between the ends of broken bonds, per particle (built by
+    ``lsmshock.state.State``): power (n,) friction power (W) and energy (n,) contact
+    energy (J) of the last step, half per pair; stick (n, 6) the spring-slider's
+    tangential stretch (m)."""
+
+    power: np.ndarray
+    energy: np.ndarray
+    stick: np.ndarray
+
+
+class Drive(NamedTuple):
+    """The driven particles and the absorbing end (``lsmshock.loading.Drive.record``).
+
+    driven (d,) i8 and mask (n,) u1 the particles held at ``velocity`` (2,) (m/s, an
+    array: a pressure plate steps it); push (N) the x force p W t on a pressure plate;
+    inv_mass (1/kg) 1 / the plate's mass, 0 for a velocity piston; dashpot (a,) i8 the
+    absorbing column, dashpot_c (2,) (N s/m) its coefficients along x and y.
+    """
+
+    driven: np.ndarray
+    mask: np.ndarray
+    velocity: np.ndarray
+    push: float
+    inv_mass: float
+    dashpot: np.ndarray
+    dashpot_c: np.ndarray
+
+
+class Stepping(NamedTuple):
+    """Fixed numbers of a stepper (``lsmshock.stepper.Stepper``): dt (s); u_tiny (m) and
+    v_tiny (m/s) the flush-to-zero floors of kick_drift; rebuild_after the steps between
+    the broken-bond checks of the pair list."""
+
+    dt: float
+    u_tiny: float
+    v_tiny: float
+    rebuild_after: int
+
+
+#: The accumulators carried between chunks and in checkpoints, as one record
+#: (``new_accumulators``): energies in J, impulses in N s, forces in N, counts.
+ACC_DTYPE = np.dtype(
+    [
+        ("work_j", "f8"),  # work done by the driven particles on the rest
+        ("dashpot_j", "f8"),  # energy absorbed by the dashpot boundary
+        ("friction_j", "f8"),  # energy dissipated by contact friction
+        ("impulse_x_n_s", "f8"),  # impulse given by the driven particles to the rest
+        ("impulse_y_n_s", "f8"),
+        ("drive_fx_n", "f8"),  # force on the driven particles at the last step
+        ("drive_fy_n", "f8"),
+        ("broken_slots", "i8"),  # broken slots since the start (2 per bond)
+        ("broken_at_build", "i8"),  # broken slots when the pair list was built
+        ("since_build", "i8"),  # steps since the pair list was built
+    ]
+)
+
+
+def new_accumulators() -> np.ndarray:
+    """A zeroed accumulator record, shape (1,): kernels write ``acc[0].work_j``."""
+    return np.zeros(1, ACC_DTYPE)

@@ -1,0 +1,268 @@
+"""What a run reports, as functions of its State: energies, momentum, damage, stress
+(MODEL.md §8), the series.csv row (one list of columns, ``SERIES``) and the health
+check between chunks. None of them changes the state.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import cached_property
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from lsmshock.config import Run
+from lsmshock.kernels import bonds as kb
+from lsmshock.kernels import contact as kc
+from lsmshock.kernels import integrate as ki
+from lsmshock.kernels.records import Particles
+from lsmshock.network import Network
+from lsmshock.state import State
+
+if TYPE_CHECKING:
+    from lsmshock.solver import Simulation
+
+_popcount8 = np.array([bin(i).count("1") for i in range(256)], dtype=np.int64)
+
+
+def positions(net: Network, state: State) -> np.ndarray:
+    """Current positions x0 + u (n, 2), m."""
+    return net.reference_m + state.u
+
+
+def kinetic_energy(net: Network, state: State, not_driven: np.ndarray) -> float:
+    """½ m Σ |v|² over the particles that are not driven (J)."""
+    return 0.5 * net.mass_kg * float(ki.velocity_sums(state.v, not_driven)[0])
+
+
+def momentum_x(net: Network, state: State, not_driven: np.ndarray) -> float:
+    """m Σ v_x over the particles that are not driven (kg m/s)."""
+    return net.mass_kg * float(ki.velocity_sums(state.v, not_driven)[1])
+
+
+def elastic_energy(net: Network, state: State) -> float:
+    """½ uᵀ K u = −½ Σ u·f_bond (exact while K is symmetric, MODEL.md §3a) plus the
+    contact energy ½ kn (l − r)² of the last step (pair list and broken bonds), J."""
+    per = np.empty(net.n)
+    kb.bond_energy(state.particles, net.record, per)
+    contact = float(state.pairs.energy.sum()) if state.pairs is not None else 0.0
+    return float(np.sum(per)) + contact + float(state.slot_energy.sum())
+
+
+def broken_counts(net: Network, state: State, bond_class: np.ndarray) -> tuple[int, int]:
+    """(broken bonds, broken grain-boundary bonds) over all regions, each bond once."""
+    total, gb = kb.count_broken_bonds(
+        net.intact0, state.intact, net.neighbour, net.bond_id, bond_class
+    )
+    return int(total), int(gb)
+
+
+def damage(net: Network, state: State) -> np.ndarray:
+    """Broken bonds / bonds at the start, per particle (0 where it had none), MODEL.md §4."""
+    start = _popcount8[net.intact0].astype(np.float64)
+    now = _popcount8[state.intact]
+    return np.where(start > 0, 1.0 - now / np.maximum(start, 1), 0.0)
+
+
+def bond_forces_at(net: Network, u: np.ndarray, intact: np.ndarray) -> np.ndarray:
+    """Bond forces (n, 2) N at displacements ``u`` (n, 2) m over the ``intact`` bonds,
+    without the fracture check (nothing is changed)."""
+    b = net.record._replace(thr2=np.full((1, 1), np.inf), uniform_thr=True)
+    p = Particles(u=u, v=u, f=np.zeros_like(u), intact=intact.copy())
+    kb.bond_forces(p, b)
+    return p.f
+
+
+def slot_forces(net: Network, state: State) -> np.ndarray:
+    """Force on each particle from each of its 6 slots, (n, 6, 2) N (0 where none)."""
+    out = np.zeros((net.n, 6, 2))
+    for k in range(6):
+        on = ((state.intact >> k) & 1).astype(bool)
+        j = net.neighbour[on, k]
+        d = state.u[j] - state.u[on]
+        out[on, k] = np.einsum("pab,pb->pa", net.blocks[k, net.tri_mask[on, k]], d)
+    return out
+
+
+def stress(sim: Simulation) -> np.ndarray:
+    """Virial stress (xx, yy, xy) per particle, tension positive (Pa), MODEL.md §8:
+    σ_i = (1 / (2 A t)) Σ_j r_ij ⊗ f_ij over bonds and contacts. The contact pass runs
+    on copies of the state's outputs."""
+    net, state, stepper = sim.net, sim.state, sim.stepper
+    w = np.zeros((net.n, 3))
+    kb.bond_virial(state.particles, net.record, w)
+    pairs = state.pairs
+    if pairs is not None and len(pairs.cand):
+        c = len(pairs.cand)
+        scratch = dataclasses.replace(
+            state,
+            pairs=pairs._replace(power=np.zeros(c), energy=np.zeros(c), virial=np.zeros((c, 3))),
+        )
+        stepper.contact_forces(scratch, np.zeros_like(state.u), want_virial=True)
+        w[pairs.cand] += scratch.pairs.virial
+    slots = state.slots._replace(power=state.slot_power.copy(), energy=state.slot_energy.copy())
+    p = state.particles._replace(f=np.zeros_like(state.u))
+    kc.slot_contacts(p, net.record, stepper.law, slots, w, True, stepper.dt_s, False)
+    return w / (2 * net.area_m2 * net.thickness_m)
+
+
+def contact_candidates(state: State) -> int:
+    """Particles in the contact search (those missing a bond)."""
+    return len(state.pairs.cand) if state.pairs is not None else 0
+
+
+def impactor_force_x(sim: Simulation) -> float:
+    """x force the sample exerts on the piston or flyer (N): the kernel's sum while a
+    piston is held, the impactor's summed force after (and for a flyer)."""
+    if sim.drive.held:
+        return sim.state.accumulator("drive_fx_n")
+    return float(np.sum(sim.state.f[sim.loading.impactor, 0]))
+
+
+def state_sha256(net: Network, state: State) -> str:
+    """Hash of the positions and velocities (compare two runs)."""
+    h = hashlib.sha256()
+    for a in (positions(net, state), state.v):
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
+
+
+class Observed:
+    """The observables of one state, each computed at most once (energies feed several
+    columns and the health check)."""
+
+    def __init__(self, sim: Simulation):
+        self.sim = sim
+
+    @cached_property
+    def kinetic_j(self) -> float:
+        s = self.sim
+        return kinetic_energy(s.net, s.state, s.drive.not_driven)
+
+    @cached_property
+    def elastic_j(self) -> float:
+        return elastic_energy(self.sim.net, self.sim.state)
+
+    @cached_property
+    def broken(self) -> tuple[int, int]:
+        return broken_counts(self.sim.net, self.sim.state, self.sim.sample.bond_class)
+
+    @property
+    def work_j(self) -> float:
+        return self.sim.state.accumulator("work_j")
+
+    @property
+    def dissipated_j(self) -> float:
+        s = self.sim.state
+        return s.accumulator("dashpot_j") + s.accumulator("friction_j")
+
+    @property
+    def put_in_j(self) -> float:
+        return self.work_j + self.sim.kinetic0_j
+
+    def unaccounted_j(self) -> float:
+        return (
+            self.work_j + self.sim.kinetic0_j - self.kinetic_j - self.elastic_j - self.dissipated_j
+        )
+
+    def rear_velocity(self) -> float:
+        rear = self.sim.loading.rear
+        return float(self.sim.state.v[rear, 0].mean()) if len(rear) else math.nan
+
+
+@dataclass(frozen=True)
+class Column:
+    """A series.csv column: its name (unit in it), what it is, and its value."""
+
+    name: str
+    doc: str
+    value: Callable[[Observed], float | int]
+
+
+SERIES: tuple[Column, ...] = (
+    Column("time_s", "simulated time", lambda o: o.sim.time_s),
+    Column("step", "steps done", lambda o: o.sim.state.step),
+    Column("kinetic_energy_j", "½ m Σ|v|² of the particles not driven", lambda o: o.kinetic_j),
+    Column(
+        "elastic_energy_j",
+        "energy of the bonds and contacts (spring friction's stretches included)",
+        lambda o: o.elastic_j,
+    ),
+    Column("work_done_j", "work of the driven particles on the rest", lambda o: o.work_j),
+    Column(
+        "initial_kinetic_energy_j",
+        "kinetic energy at t = 0 (a flyer's)",
+        lambda o: o.sim.kinetic0_j,
+    ),
+    Column(
+        "dissipated_energy_j", "energy taken by the dashpot and friction", lambda o: o.dissipated_j
+    ),
+    Column(
+        "unaccounted_energy_j",
+        "work + initial kinetic − kinetic − elastic − dissipated: integration error and the "
+        "seed law's defects",
+        lambda o: o.unaccounted_j(),
+    ),
+    Column("broken_bonds", "bonds broken, all regions, each once", lambda o: o.broken[0]),
+    Column("broken_gb_bonds", "grain-boundary bonds broken", lambda o: o.broken[1]),
+    Column(
+        "momentum_x_kg_m_s",
+        "x momentum of the particles not driven",
+        lambda o: momentum_x(o.sim.net, o.sim.state, o.sim.drive.not_driven),
+    ),
+    Column(
+        "piston_force_n",
+        "x force of the sample on the piston or flyer",
+        lambda o: impactor_force_x(o.sim),
+    ),
+    Column(
+        "rear_velocity_m_s",
+        "mean x velocity of the sample's last column",
+        lambda o: o.rear_velocity(),
+    ),
+    Column(
+        "contact_candidates",
+        "particles in the contact search (missing a bond)",
+        lambda o: contact_candidates(o.sim.state),
+    ),
+)
+SERIES_COLUMNS: tuple[str, ...] = tuple(c.name for c in SERIES)
+
+
+def series_row(obs: Observed) -> dict:
+    """One row of series.csv, in ``SERIES`` order."""
+    return {c.name: c.value(obs) for c in SERIES}
+
+
+def health(obs: Observed, run: Run) -> tuple[bool, str]:
+    """False with a reason on a non-finite state, a kinetic-energy runaway (past
+    run.runaway_factor x the energy put in) or energy created past
+    run.energy_creation_limit x the energy put in."""
+    s = obs.sim.state
+    if not (np.isfinite(s.u).all() and np.isfinite(s.v).all()):
+        return False, "non-finite positions or velocities"
+    ke = obs.kinetic_j
+    if not math.isfinite(ke):
+        return False, "non-finite kinetic energy"
+    put_in = obs.put_in_j
+    limit = run.runaway_factor * max(put_in, 0.0)
+    if ke > limit and ke > 0:
+        return False, (
+            f"kinetic energy {ke:.3g} J exceeds {run.runaway_factor:g}"
+            f" x the energy put in ({put_in:.3g} J)"
+        )
+    held = ke + obs.elastic_j + obs.dissipated_j
+    created = held - put_in
+    allowed = run.energy_creation_limit * max(put_in, 0.0)
+    if put_in > 0 and created > allowed:
+        return False, (
+            f"kinetic + elastic + dissipated energy {held:.3g} J exceeds the energy put in "
+            f"({put_in:.3g} J) by {created / put_in:.2g} x it (run.energy_creation_limit "
+            f"= {run.energy_creation_limit:g}): an instability; use a smaller "
+            f"run.dt_s or run.dt_safety"
+        )
+    return True, ""

@@ -1,0 +1,87 @@
+"""The state of a run: everything stepping changes, and exactly what a checkpoint holds
+(io/checkpoint.py writes and reads it, one reader per format version).
+
+SI units. n particles. The kernels see the state through two records (kernels/
+records.py), built here: ``particles`` (u, v, f, intact) and ``slots`` (the contacts of
+broken bonds).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from lsmshock.kernels.records import PairList, Particles, SlotContacts, new_accumulators
+from lsmshock.loading import Loading
+from lsmshock.network import Network
+
+ARRAYS = ("u", "v", "f", "intact", "acc", "slot_power", "slot_energy", "stick")
+
+
+@dataclass(eq=False)
+class State:
+    """The dynamic state at a step boundary (the velocity-Verlet state: u, v, f at one
+    time).
+
+    u, v, f (n, 2) displacement (m), velocity (m/s), force (N); intact (n,) u1 bitmask of
+    the slots whose bond holds; acc the accumulators (records.ACC_DTYPE, shape (1,));
+    slot_power (n,) W and slot_energy (n,) J of the contacts of broken bonds at the
+    last step; stick (n, 6) the spring-slider stretches (m, zero under the capped law);
+    pairs the contact pair list as it stands, so that a resumed run rebuilds where an
+    uninterrupted one does (None: to be built, as after an old checkpoint without one).
+    """
+
+    step: int
+    u: np.ndarray
+    v: np.ndarray
+    f: np.ndarray
+    intact: np.ndarray
+    acc: np.ndarray
+    slot_power: np.ndarray
+    slot_energy: np.ndarray
+    stick: np.ndarray
+    pairs: PairList | None = None
+
+    @classmethod
+    def initial(cls, net: Network, loading: Loading) -> State:
+        """At rest and intact, but for the initial velocities (a flyer) and the driven
+        columns at their drive velocity; no force yet."""
+        n = net.n
+        v = loading.v0.copy()
+        v[loading.driven] = loading.v_drive
+        return cls(
+            step=0,
+            u=np.zeros((n, 2)),
+            v=v,
+            f=np.zeros((n, 2)),
+            intact=net.intact0.copy(),
+            acc=new_accumulators(),
+            slot_power=np.zeros(n),
+            slot_energy=np.zeros(n),
+            stick=np.zeros((n, 6)),
+        )
+
+    @property
+    def particles(self) -> Particles:
+        """The kernels' view of u, v, f and intact (the same arrays)."""
+        return Particles(u=self.u, v=self.v, f=self.f, intact=self.intact)
+
+    @property
+    def slots(self) -> SlotContacts:
+        """The kernels' view of the broken-bond contacts (the same arrays)."""
+        return SlotContacts(power=self.slot_power, energy=self.slot_energy, stick=self.stick)
+
+    def copy(self) -> State:
+        """A deep copy (the arrays and the pair list copied)."""
+        pairs = None
+        if self.pairs is not None:
+            pairs = type(self.pairs)(
+                *(x if isinstance(x, tuple) else np.copy(x) for x in self.pairs)
+            )
+        arrays = {k: np.copy(getattr(self, k)) for k in ARRAYS}
+        return State(step=self.step, pairs=pairs, **arrays)
+
+    def accumulator(self, name: str) -> float:
+        """One accumulator (records.ACC_DTYPE names: ``work_j``, ``impulse_x_n_s``, ...)."""
+        return self.acc[name][0].item()
