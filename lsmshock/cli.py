@@ -165,9 +165,10 @@ def run_cmd(
         raise typer.Exit(EXIT_BAD_INPUT)
     from lsmshock.io.outdir import OutputExists, prepare_dir
     from lsmshock.sample import PorosityUnreachable
+    from lsmshock.schema import ConfigError
     from lsmshock.solver import TimeStepTooLarge
     from lsmshock.workflows.run import ResumeMismatch, run_directory
-    from lsmshock.workflows.sample_dir import write_sample_dir
+    from lsmshock.workflows.sample_dir import check_sample, copy_sample, write_sample_dir
 
     target = out if out is not None else Path("runs") / config.stem
     t0 = time.perf_counter()
@@ -177,11 +178,13 @@ def run_cmd(
 
     try:
         if not resume:
+            if sample is not None:  # refused before any directory is made
+                check_sample(sample, cfg)
             target = prepare_dir(target, overwrite)
             if sample is None:
                 write_sample_dir(cfg, target, progress=say)
             else:
-                _copy_sample(sample, target)
+                copy_sample(sample, target)
         elif not target.is_dir():
             raise ResumeMismatch(f"{target} does not exist")
         bar = _ProgressBar()
@@ -191,6 +194,9 @@ def run_cmd(
         bar.close()
     except (OutputExists, ResumeMismatch, TimeStepTooLarge) as exc:
         _err(f"error: {exc}")
+        raise typer.Exit(EXIT_BAD_INPUT) from None
+    except ConfigError as exc:
+        _err(str(exc))
         raise typer.Exit(EXIT_BAD_INPUT) from None
     except PorosityUnreachable as exc:
         _err(f"config error: voids.porosity: {exc}")
@@ -202,19 +208,6 @@ def run_cmd(
         f"{result.summary['bond_updates_per_s']:.3g} bond-updates/s"
     )
     raise typer.Exit(result.exit_code)
-
-
-def _copy_sample(sample: Path, target: Path) -> None:
-    """Copy a given sample.h5 (and the sample.json beside it) into the run directory."""
-    import shutil
-
-    if not sample.is_file():
-        from lsmshock.io.outdir import OutputExists
-
-        raise OutputExists(f"--sample {sample}: no such file")
-    shutil.copyfile(sample, target / "sample.h5")
-    if (sample.parent / "sample.json").is_file():
-        shutil.copyfile(sample.parent / "sample.json", target / "sample.json")
 
 
 class _ProgressBar:

@@ -457,12 +457,19 @@ def load_config(path: str | Path | None, overrides: list[str] | None = None) -> 
     """Read a TOML config (or the defaults, ``path=None``), apply ``--set`` overrides,
     validate everything and return the frozen Config. Raises ConfigError."""
     source = str(path) if path is not None else "<defaults>"
-    data: dict = {}
+    text = ""
     if path is not None:
         p = Path(path)
         if not p.is_file():
             raise ConfigError([("", f"config file not found: {p}")], source)
-        data = parse_toml_text(p.read_text(encoding="utf-8"), source)
+        text = p.read_text(encoding="utf-8")
+    return config_from_text(text, source, overrides)
+
+
+def config_from_text(text: str, source: str, overrides: list[str] | None = None) -> Config:
+    """``load_config`` of TOML text (``source`` names it in errors), e.g. the config a
+    sample.h5 stores."""
+    data = parse_toml_text(text, source)
     try:
         data = apply_overrides(data, overrides or [])
     except ConfigError as exc:

@@ -35,12 +35,13 @@ def run_tree(tree: Path, bench_args: list[str], cache: Path) -> list[dict]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    cut = argv.index("--") if "--" in argv else len(argv)
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("baseline", type=Path, help="a checkout of the version to compare with")
     ap.add_argument("--rounds", type=int, default=3)
-    ap.add_argument("bench_args", nargs=argparse.REMAINDER, help="-- then bench_solver args")
-    args = ap.parse_args(argv)
-    bench_args = [a for a in args.bench_args if a != "--"]
+    args = ap.parse_args(argv[:cut])
+    bench_args = argv[cut + 1 :]  # after "--": scripts/bench_solver.py's own arguments
     trees = {"baseline": args.baseline.resolve(), "this": HERE}
     rates: dict[tuple, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
     with tempfile.TemporaryDirectory() as tmp:

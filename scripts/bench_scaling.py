@@ -52,11 +52,11 @@ from lsmshock.config import load_config
 from lsmshock.io.checkpoint import load_checkpoint
 from lsmshock.io.sample_h5 import read_sample
 from lsmshock.sample.build import build_sample
+from lsmshock.scenes import break_bonds, broken_fractions, dense_config
 from lsmshock.solver import Simulation
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from bench_solver import scene_config  # noqa: E402
 
 RECORDS: list[dict] = []
 
@@ -83,32 +83,8 @@ def best_of_rounds(sims: list[Simulation], steps: list[int], rounds: int) -> lis
     return best
 
 
-def break_bonds(sim: Simulation, fraction: float, seed: int = 0) -> int:
-    """Break ``fraction`` of the intact bonds at random, both slots of each (i's slot k and
-    j's slot k + 3), as bonds.py's kernel does. Returns the count broken."""
-    nbr = sim.net.neighbour
-    i, k = np.nonzero(nbr[:, :3] >= 0)  # each bond once: slots 0-2 of its first end
-    rng = np.random.default_rng(seed)
-    pick = rng.random(len(i)) < fraction
-    i, k = i[pick], k[pick]
-    j = nbr[i, k]
-    np.bitwise_and.at(sim.state.intact, i, (~(1 << k) & 0xFF).astype(np.uint8))
-    np.bitwise_and.at(sim.state.intact, j, (~(1 << ((k + 3) % 6)) & 0xFF).astype(np.uint8))
-    return len(i)
-
-
-def broken_fractions(sim: Simulation, in_sample: np.ndarray) -> tuple[float, float]:
-    """(broken / bonds of the whole scene, broken / bonds with both ends in the sample):
-    a bond is counted once, from slots 0-2 of its first end, broken when its bit is clear."""
-    nbr = sim.net.neighbour
-    i, k = np.nonzero(nbr[:, :3] >= 0)
-    broken = (sim.state.intact[i] >> k.astype(np.uint8) & 1) == 0
-    own = in_sample[i] & in_sample[nbr[i, k]]
-    return float(broken.mean()), float(broken[own].mean())
-
-
 def dense(n: float):
-    cfg = scene_config("dense", n)
+    cfg = dense_config(n)
     sample, _ = build_sample(cfg)
     return sample, cfg
 
@@ -169,7 +145,7 @@ def by_damage(args) -> None:
     sims, broken = [], []
     for frac in fracs:
         sims.append(Simulation(sample, cfg))
-        broken.append(break_bonds(sims[-1], frac))
+        broken.append(break_bonds(sims[-1].state.intact, sims[-1].net.neighbour, frac))
         sims[-1].advance(args.warmup)  # rebuilds the pair list for the broken bonds
     walls = best_of_rounds(sims, [args.steps] * len(sims), args.repeat)
     base = walls[0] / args.steps
@@ -196,7 +172,10 @@ def by_states(args) -> None:
         state, _ = load_checkpoint(run_dir / "checkpoint.npz")
         fresh, damaged = Simulation(sample, cfg), Simulation(sample, cfg)
         damaged.restore(state.copy())
-        t_s, whole, own = damaged.time_s, *broken_fractions(damaged, sample.region == 0)
+        whole, own = broken_fractions(
+            damaged.state.intact, damaged.net.neighbour, sample.region == 0
+        )
+        t_s = damaged.time_s
         for sim in (fresh, damaged):
             sim.advance(args.warmup)
         walls = best_of_rounds([fresh, damaged], [args.state_steps] * 2, args.repeat)

@@ -47,6 +47,7 @@ from lsmshock.kernels import contact as kc
 from lsmshock.kernels import fast_contact as fc
 from lsmshock.kernels import integrate as ki
 from lsmshock.sample.build import build_sample
+from lsmshock.scenes import PARTICLES_PER_UM2, dense_config
 from lsmshock.solver import Simulation
 
 HERE = Path(__file__).resolve().parent
@@ -54,7 +55,6 @@ sys.path.insert(0, str(HERE))
 from bench_lammps import lammps_rate  # noqa: E402
 
 PZT = HERE.parent / "configs" / "pzt_9p3.toml"
-PER_UM2 = 1.155  # particles per um^2 at 1 um spacing (2 / sqrt 3)
 THREADS = (1, 2)
 KERNEL_CALLS = 20
 RECORDS: list[dict] = []
@@ -71,13 +71,11 @@ def emit(rec: dict) -> None:
 
 def scene_config(scene: str, n: float):
     """Config of ``scene`` with about ``n`` particles, impactor included."""
-    width_um = 400 * (n / 1e6) ** 0.5
-    total_um = n / (PER_UM2 * width_um)
-    sets = [f"lattice.width_m={width_um * 1e-6:.6e}"]
     if scene == "dense":
-        sets += [f"lattice.length_m={(total_um - 2) * 1e-6:.6e}", "grains.enabled=false"]
-        sets += ["voids.porosity=0.0", "loading.kind=piston", "loading.piston_columns=2"]
-        return load_config(None, [*sets, "loading.velocity_m_s=10"])
+        return dense_config(n)
+    width_um = 400 * (n / 1e6) ** 0.5
+    total_um = n / (PARTICLES_PER_UM2 * width_um)
+    sets = [f"lattice.width_m={width_um * 1e-6:.6e}"]
     d_um = 50 if n >= 5e5 else 10 if n >= 3e4 else 5
     sets += [f"lattice.length_m={total_um * 8 / 9 * 1e-6:.6e}", f"voids.diameter_m={d_um}e-6"]
     sets += [f"loading.flyer_thickness_m={total_um / 9 * 1e-6:.6e}"]

@@ -6,14 +6,7 @@ import pytest
 
 from lsmshock.config import load_config
 from lsmshock.sample import build_sample
-
-SMALL = [
-    "lattice.length_m=150e-6",
-    "lattice.width_m=80e-6",
-    "grains.size_m=8e-6",
-    "voids.diameter_m=6e-6",
-    "voids.porosity=0.08",
-]
+from lsmshock.scenes import SMALL
 
 
 def small_config(*extra: str):

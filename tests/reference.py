@@ -135,3 +135,103 @@ def slot_spring_ref(u, v, nbr, intact0, intact, dirs, kn, mu, spacing, stick, kt
             s0 = stick[i, k]
             power[i] += 0.5 * (0.5 * kt * (s0 + s) * ds - 0.5 * kt * (s * s - s0 * s0)) / dt
     return f, new, power
+
+
+def pair_contacts_ref(xy, v, nbr, kn, mu, c_cap, spacing, width):
+    """Contact of every pair closer than l that are not lattice neighbours (brute force
+    over all pairs): (force (n, 2), friction power (W), contact energy (J))."""
+    n = len(xy)
+    d = xy[None, :, :] - xy[:, None, :]
+    d[..., 1] -= width * np.floor(d[..., 1] / width + 0.5)
+    close = np.hypot(d[..., 0], d[..., 1]) < spacing
+    np.fill_diagonal(close, False)
+    pairs_of = {i: [int(j) for j in np.flatnonzero(close[i])] for i in range(n)}
+    f = contact_ref(xy, v, pairs_of, nbr, np.zeros(n, np.uint8), kn, mu, c_cap, spacing, width)
+    force = np.array([f[i] for i in range(n)])
+    power = energy = 0.0
+    for i, js in pairs_of.items():
+        for j in js:
+            if j < i or any(nbr[i, k] == j for k in range(6)):
+                continue
+            r = xy[j] - xy[i]
+            r[1] -= width * math.floor(r[1] / width + 0.5)
+            dist = np.hypot(*r)
+            nhat = r / dist
+            fn = kn * (spacing - dist)
+            w = v[j] - v[i]
+            t = w - (w @ nhat) * nhat
+            vt = np.hypot(*t)
+            if vt > 0:
+                power += min(mu * fn, c_cap * vt) * vt
+            energy += 0.5 * kn * (spacing - dist) ** 2
+    return force, power, energy
+
+
+def slot_power_ref(u, v, nbr, intact0, intact, dirs, kn, mu, c_cap, spacing):
+    """Friction power (W) of the capped law over the contacts of broken bonds."""
+    total = 0.0
+    for i in range(len(u)):
+        for k in range(6):
+            if not ((intact0[i] >> k) & 1) or (intact[i] >> k) & 1:
+                continue
+            j = nbr[i, k]
+            r = spacing * dirs[k] + u[j] - u[i]
+            dist = np.hypot(*r)
+            if dist >= spacing:
+                continue
+            nhat = r / dist
+            w = v[j] - v[i]
+            t = w - (w @ nhat) * nhat
+            vt = np.hypot(*t)
+            if vt > 0:
+                total += 0.5 * min(mu * kn * (spacing - dist), c_cap * vt) * vt  # half per end
+    return total
+
+
+def run_steps_ref(nsteps, dt, net, law, u, v, f, intact, drive):
+    """Velocity Verlet as kernels/integrate.py orders one step, in plain NumPy: half
+    kick (driven particles held at their velocity; a pressure plate kicks its own),
+    drift, forces (bonds with the fracture check, contacts of broken bonds, contact of
+    every other pair closer than l, dashpot), half kick, and the ledger. No fused kicks,
+    no flush to zero, no pair list.
+
+    ``drive``: dict of driven (d,), velocity (2,), push (N), inv_mass (1/kg), dashpot
+    (a,), dashpot_c (2,). Returns (u, v, f, intact, ledger), the ledger a dict of
+    work_j, impulse_x_n_s, dashpot_j, friction_j.
+    """
+    u, v, f, intact = u.copy(), v.copy(), f.copy(), intact.copy()
+    driven, vd = drive["driven"], np.array(drive["velocity"], float)
+    free = np.ones(len(u), bool)
+    free[driven] = False
+    h, h_plate = 0.5 * dt / net.mass_kg, 0.5 * dt * drive["inv_mass"]
+    ledger = {"work_j": 0.0, "impulse_x_n_s": 0.0, "dashpot_j": 0.0, "friction_j": 0.0}
+    f_drive = f[driven].sum(axis=0)
+    kn, mu, cap, l, w = law.kn, law.mu, law.c_cap, net.spacing_m, net.width_m
+    for _ in range(nsteps):
+        vd[0] += h_plate * (drive["push"] + f_drive[0])
+        v[free] += h * f[free]
+        v[driven] = vd
+        u += dt * v
+        f, intact = bond_forces_ref(
+            u, net.neighbour, net.tri_mask, intact, net.threshold_j, net.blocks, net.knks,
+            net.directions,
+        )  # fmt: skip
+        args = (u, v, net.neighbour, net.intact0, intact, net.directions, kn, mu, cap, l)
+        f += slot_contacts_ref(*args)
+        pair_f, pair_power, _ = pair_contacts_ref(
+            net.reference_m + u, v, net.neighbour, kn, mu, cap, l, w
+        )
+        f += pair_f
+        ledger["friction_j"] += (slot_power_ref(*args) + pair_power) * dt
+        d, c = drive["dashpot"], drive["dashpot_c"]
+        f[d] -= c * v[d]
+        ledger["dashpot_j"] += float(np.sum(c * v[d] ** 2)) * dt
+        new = f[driven].sum(axis=0)
+        mean = 0.5 * (f_drive + new)
+        ledger["work_j"] -= float(mean @ vd) * dt
+        ledger["impulse_x_n_s"] -= mean[0] * dt
+        f_drive = new
+        vd[0] += h_plate * (drive["push"] + f_drive[0])
+        v[free] += h * f[free]
+        v[driven] = vd
+    return u, v, f, intact, ledger

@@ -125,39 +125,39 @@ def run_steps(nsteps, ctl, p, b, law, pairs, slots, drive, acc):
     has_contact = pairs.cand.shape[0] > 0
     reason = STOP_DONE
     done = nsteps
-    v_drive[0] += h_plate * (push + a.drive_fx_n)
+    v_drive[0] += h_plate * (push + a["drive_fx_n"])
     kick_drift(p, drive, h, ctl)
     for step in range(nsteps):
         if step > 0:
-            v_drive[0] += 2.0 * h_plate * (push + a.drive_fx_n)
+            v_drive[0] += 2.0 * h_plate * (push + a["drive_fx_n"])
             kick_drift(p, drive, 2.0 * h, ctl)
         bond_forces(p, b)
-        a.friction_j += dt * slot_contacts(p, b, law, slots, pairs.virial, False, dt, True)
+        a["friction_j"] += dt * slot_contacts(p, b, law, slots, pairs.virial, False, dt, True)
         if has_contact:
             contact_forces(p, b, law, pairs, False)
             if pairs.fast.shape[0] > 0:
                 fast_contacts(p, b, law, pairs, False)
-            a.friction_j += pairs.power.sum() * dt
-        a.dashpot_j += dashpot(p.v, f, drive.dashpot, drive.dashpot_c) * dt
+            a["friction_j"] += pairs.power.sum() * dt
+        a["dashpot_j"] += dashpot(p.v, f, drive.dashpot, drive.dashpot_c) * dt
         fx, fy = drive_force(f, drive.driven)
-        mean_fx = 0.5 * (a.drive_fx_n + fx)  # trapezoid over the step
-        mean_fy = 0.5 * (a.drive_fy_n + fy)
+        mean_fx = 0.5 * (a["drive_fx_n"] + fx)  # trapezoid over the step
+        mean_fy = 0.5 * (a["drive_fy_n"] + fy)
         # v_drive is the drift velocity V(n+½) of the step (constant for a piston)
-        a.work_j -= (mean_fx * v_drive[0] + mean_fy * v_drive[1]) * dt
-        a.impulse_x_n_s -= mean_fx * dt
-        a.impulse_y_n_s -= mean_fy * dt
-        a.drive_fx_n = fx
-        a.drive_fy_n = fy
-        a.since_build += 1
-        if a.since_build % ctl.rebuild_after == 0:
-            a.broken_slots = count_broken_slots(b.intact0, p.intact)
-            if a.broken_slots > a.broken_at_build:
+        a["work_j"] -= (mean_fx * v_drive[0] + mean_fy * v_drive[1]) * dt
+        a["impulse_x_n_s"] -= mean_fx * dt
+        a["impulse_y_n_s"] -= mean_fy * dt
+        a["drive_fx_n"] = fx
+        a["drive_fy_n"] = fy
+        a["since_build"] += 1
+        if a["since_build"] % ctl.rebuild_after == 0:
+            a["broken_slots"] = count_broken_slots(b.intact0, p.intact)
+            if a["broken_slots"] > a["broken_at_build"]:
                 reason, done = STOP_REBUILD, step + 1
                 break
         if has_contact and max_drift_ratio2(p, b, pairs) > 1.0:
             reason, done = STOP_REBUILD, step + 1
             break
-    v_drive[0] += h_plate * (push + a.drive_fx_n)
+    v_drive[0] += h_plate * (push + a["drive_fx_n"])
     kick(p, drive, h)
-    a.broken_slots = count_broken_slots(b.intact0, p.intact)
+    a["broken_slots"] = count_broken_slots(b.intact0, p.intact)
     return done, reason

@@ -168,5 +168,6 @@ ACC_DTYPE = np.dtype(
 
 
 def new_accumulators() -> np.ndarray:
-    """A zeroed accumulator record, shape (1,): kernels write ``acc[0].work_j``."""
+    """A zeroed accumulator record, shape (1,): kernels write ``acc[0]["work_j"]`` (by
+    name in brackets, which Numba and NumPy, with the JIT off, both accept)."""
     return np.zeros(1, ACC_DTYPE)

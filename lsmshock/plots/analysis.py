@@ -392,7 +392,7 @@ def collapse_comparison_figure(runs: Sequence[tuple[str, object]]) -> Figure:
 def tradeoff_figure(table, metrics: Sequence[str]) -> Figure:
     """Relative error against the reference (log) over cost relative to it (wall time,
     log, the same range in every panel), one panel per metric, one labelled point per
-    variant (scripts/tradeoff.py). A variant with no difference at all is drawn hollow on
+    variant (scripts/studies/tradeoff.py). A variant with no difference at all is drawn hollow on
     the panel's floor (a third of its smallest error); a panel whose reference has no
     value says so."""
     fig, axes = plt.subplots(2, 3, figsize=(13, 7.5), layout="constrained")

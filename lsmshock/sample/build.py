@@ -134,6 +134,27 @@ class Sample:
         }
 
 
+def sample_keys(cfg: Config) -> dict[str, object]:
+    """The config values ``build_sample`` reads, by dotted key: two configs that agree on
+    these build the same sample (bit for bit). The fracture energies are among them:
+    the bond thresholds are made here, from the grains, and stored in the sample."""
+    out: dict[str, object] = {"seed": cfg.seed}
+    for name in ("lattice", "grains", "voids", "fracture"):
+        section = getattr(cfg, name)
+        for f in fields(section):
+            out[f"{name}.{f.name}"] = getattr(section, f.name)
+    ld = cfg.loading
+    # the impactor region: piston columns (piston, pressure) or a flyer
+    if ld.kind in ("piston", "pressure"):
+        out["loading.piston_columns"] = ld.piston_columns
+    else:
+        out |= {"loading.flyer_thickness_m": ld.flyer_thickness_m}
+        out |= {"loading.flyer_gap_m": ld.flyer_gap_m}
+    out["loading.kind"] = "flyer" if ld.kind == "flyer" else "piston or pressure"
+    out["loading.trap_length_m"] = ld.trap_length_m
+    return out
+
+
 def build_sample(
     cfg: Config, progress: Callable[[str], None] | None = None
 ) -> tuple[Sample, list[str]]:

@@ -22,6 +22,7 @@ from lsmshock.analysis import voids as vds
 from lsmshock.config import Config
 from lsmshock.frames import FIELDS
 from lsmshock.io.frames_h5 import frame_times, iter_frames
+from lsmshock.io.network_h5 import read_network
 from lsmshock.io.sample_h5 import read_sample
 from lsmshock.network import build_network
 from lsmshock.sample import Sample
@@ -76,8 +77,12 @@ def check_against_sample(cfg: Config, st: RunStatic) -> None:
 
 
 def load_static(path: Path, cfg: Config) -> RunStatic:
+    """What the run at ``path`` stepped: its sample and its network.h5 (a run directory
+    written before network.h5 existed gets the network rebuilt from the sample and the
+    config, as the run built it)."""
     sample = read_sample(path / "sample.h5")
-    net = build_network(sample, cfg)
+    stored = path / "network.h5"
+    net = read_network(stored) if stored.is_file() else build_network(sample, cfg)
     bid = net.bond_id
     slot_class = np.where(bid >= 0, sample.bond_class[np.maximum(bid, 0)], 0).astype(np.uint8)
     return RunStatic(

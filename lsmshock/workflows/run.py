@@ -25,6 +25,7 @@ from lsmshock.config import Config, config_to_toml, load_config
 from lsmshock.frames import frame_fields
 from lsmshock.io.checkpoint import load_checkpoint, save_checkpoint
 from lsmshock.io.frames_h5 import FrameWriter
+from lsmshock.io.network_h5 import write_network
 from lsmshock.io.outdir import write_json, write_text
 from lsmshock.io.provenance import versions
 from lsmshock.io.sample_h5 import read_sample
@@ -130,6 +131,8 @@ def run_directory(
         write_text(out / "config.toml", config_to_toml(cfg))
     sample = read_sample(out / "sample.h5")
     sim = Simulation(sample, cfg)
+    if not resume or not (out / "network.h5").is_file():
+        write_network(out / "network.h5", sim.net)  # what analyze reads of the run
     sched = Schedule.of(cfg, sim.dt_s)
     base = {
         "status": "running",

@@ -1,15 +1,18 @@
-"""Build a sample and write its directory: sample.h5, sample.json, sample.png, config.toml."""
+"""Build a sample and write its directory (sample.h5, sample.json, sample.png, config.toml),
+or check and copy a given one for a run (``run --sample``)."""
 
 from __future__ import annotations
 
+import shutil
 from collections.abc import Callable
 from pathlib import Path
 
-from lsmshock.config import Config, config_to_toml
+from lsmshock.config import Config, config_from_text, config_to_toml
 from lsmshock.io.outdir import atomic_path, write_json, write_text
 from lsmshock.io.provenance import versions
-from lsmshock.io.sample_h5 import write_sample
-from lsmshock.sample import Sample, build_sample
+from lsmshock.io.sample_h5 import read_sample, read_sample_config, write_sample
+from lsmshock.sample import Sample, build_sample, sample_keys
+from lsmshock.schema import ConfigError
 
 
 def write_sample_dir(
@@ -43,3 +46,41 @@ def write_sample_dir(
             fig.savefig(tmp, dpi=150, format="png")
         plots.close(fig)
     return sample, notes
+
+
+def check_sample(path: Path, cfg: Config) -> Sample:
+    """The sample at ``path`` (a sample.h5) if it is the one ``cfg`` builds; else a
+    ConfigError naming each key of ``sample_keys`` on which the config the sample was
+    built with and ``cfg`` differ, with both values. The bond thresholds are baked into
+    the sample from its fracture energies, so a run may not say other ones."""
+    if not path.is_file():
+        raise ConfigError([("", f"no such file: {path}")], f"--sample {path}")
+    try:
+        stored = config_from_text(read_sample_config(path), f"{path} (its stored config)")
+        sample = read_sample(path)
+    except (OSError, ValueError) as exc:
+        raise ConfigError([("", f"cannot read {path}: {exc}")], f"--sample {path}") from None
+    built, wanted = sample_keys(stored), sample_keys(cfg)
+    problems = [
+        (k, f"the sample was built with {built[k]!r}, the config says {wanted[k]!r}")
+        for k in wanted
+        if built.get(k) != wanted[k]
+    ]
+    if problems:
+        problems.append(
+            (
+                "",
+                "a run uses the sample its config builds: drop --sample, or set these keys "
+                "to the sample's values (its config is in the sample's directory, "
+                "config.toml)",
+            )
+        )
+        raise ConfigError(problems, f"--sample {path}")
+    return sample
+
+
+def copy_sample(path: Path, out: Path) -> None:
+    """Copy a checked sample.h5 (and the sample.json beside it) into the run directory."""
+    shutil.copyfile(path, out / "sample.h5")
+    if (path.parent / "sample.json").is_file():
+        shutil.copyfile(path.parent / "sample.json", out / "sample.json")

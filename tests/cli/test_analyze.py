@@ -18,7 +18,7 @@ from lsmshock.io.outdir import prepare_dir
 from lsmshock.workflows.run import run_directory
 from lsmshock.workflows.sample_dir import write_sample_dir
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 RHO, E, G = 5000.0, 250e9, 104e9
 NU = E / (2 * G) - 1
 C_L = math.sqrt(E / (1 - NU * NU) / RHO)  # plane stress: (λ + 2μ) = E / (1 − ν²)

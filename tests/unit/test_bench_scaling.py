@@ -1,38 +1,32 @@
-"""scripts/bench_scaling.py: its damage knob breaks bonds as the kernel does, and its records
-draw (the timings themselves are the script's job)."""
+"""lsmshock.scenes' damage knob (scripts/bench_scaling.py's) breaks bonds as the kernel does, and
+the scaling records (the timings themselves are the script's job)."""
 
 from __future__ import annotations
-
-import importlib.util
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
 from lsmshock import plots
+from lsmshock.sample import build_sample
+from lsmshock.scenes import break_bonds, broken_fractions, dense_config
 from lsmshock.solver import Simulation
-
-SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "bench_scaling.py"
-spec = importlib.util.spec_from_file_location("bench_scaling", SCRIPT)
-bench_scaling = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(bench_scaling)
 
 
 @pytest.fixture(scope="module")
 def dense_sim():
-    sample, cfg = bench_scaling.dense(3e3)
-    return sample, cfg
+    cfg = dense_config(3e3)
+    return build_sample(cfg)[0], cfg
 
 
 def test_broken_bonds_clear_both_slots_and_meet_the_fraction(dense_sim):
     sample, cfg = dense_sim
     sim = Simulation(sample, cfg)
     before = sim.broken_counts()[0]
-    broken = bench_scaling.break_bonds(sim, 0.1, seed=1)
+    broken = break_bonds(sim.state.intact, sim.net.neighbour, 0.1, seed=1)
     assert sim.broken_counts()[0] - before == broken
     assert broken == pytest.approx(0.1 * sim.net.n_bonds, rel=0.1)
-    whole, own = bench_scaling.broken_fractions(sim, sample.region == 0)
+    whole, own = broken_fractions(sim.state.intact, sim.net.neighbour, sample.region == 0)
     assert whole == pytest.approx((before + broken) / sim.net.n_bonds, rel=1e-12)
     assert own == pytest.approx(0.1, abs=0.02)  # random, so the sample's share alike
     nbr, bits = sim.net.neighbour, sim.state.intact

@@ -1,18 +1,13 @@
-"""scripts/tradeoff.py: the error and cost bookkeeping (the runs themselves are the
-script's job; here a synthetic table with known answers)."""
+"""lsmshock.tradeoff, the bookkeeping of scripts/studies/tradeoff.py: errors and costs against the
+reference (the runs themselves are the script's job; here a synthetic table with known
+answers)."""
 
 from __future__ import annotations
-
-import importlib.util
-from pathlib import Path
 
 import pandas as pd
 import pytest
 
-SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "tradeoff.py"
-spec = importlib.util.spec_from_file_location("tradeoff", SCRIPT)
-tradeoff = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(tradeoff)
+from lsmshock import tradeoff
 
 
 def test_errors_are_relative_to_the_reference_and_lost_figures_are_named():

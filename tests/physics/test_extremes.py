@@ -4,14 +4,13 @@ elastic run (MODEL.md §5-§7).
 
 Each test states the physics it holds the solver to. The figures quoted in the comments
 were measured on this repository (plane stress, E = 250 GPa, G = 104 GPa, ρ = 5000, l =
-1 µm) and are printed, on bigger samples, by ``scripts/stability_extremes.py`` and
-``scripts/stability_long.py``.
+1 µm) and are printed, on bigger samples, by ``scripts/studies/stability_extremes.py`` and
+``scripts/studies/stability_long.py``.
 """
 
 from __future__ import annotations
 
 import csv
-import importlib.util
 import json
 import math
 from pathlib import Path
@@ -28,20 +27,11 @@ from lsmshock.loading import wave_speeds
 from lsmshock.network import Network
 from lsmshock.observables import bond_forces_at
 from lsmshock.sample import build_sample
+from lsmshock.scenes import GEOMETRIES, UNBREAKABLE
 from lsmshock.solver import Simulation, TimeStepTooLarge
 from lsmshock.workflows.run import run_directory
 from lsmshock.workflows.sample_dir import write_sample_dir
 
-# The --set lists this file shares with scripts/stability_extremes.py, defined there once:
-# UNBREAKABLE, fracture energies no impact here can reach (U_s = 5e-4 J a bond: a purely
-# elastic run), and GEOMETRIES, the degenerate geometries of the issue (piston at the
-# left unless a flyer is named).
-_spec = importlib.util.spec_from_file_location(
-    "stability_extremes", Path(__file__).resolve().parents[1] / "scripts" / "stability_extremes.py"
-)
-_stability = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_stability)
-UNBREAKABLE, GEOMETRIES = _stability.UNBREAKABLE, _stability.GEOMETRIES
 #: A dense single-crystal strip, 40 µm along the shock, 8 rows (6.93 µm) wide.
 STRIP = ("lattice.length_m=40e-6", "lattice.width_m=6.9e-6", "grains.enabled=false")
 FLYER = ("loading.kind=flyer", "loading.flyer_thickness_m=15e-6")
@@ -567,7 +557,7 @@ def test_long_elastic_run_has_no_energy_drift(safety):
     E = KE + ½ uᵀKu oscillates in the band it must: 0 ≤ E/E0 − 1 ≤ c/(1 − c), c =
     (ω_max Δt/2)² (E0 = H̃0: u = 0 at t = 0); measured 3.9e-3 to 8.3e-3 (bound 2.1e-2)
     at 0.2 x bound, 0.119 to 0.245 (bound 0.70) at 0.9 x bound, no trend. 1e5 steps of
-    96 particles take under a second on one thread; scripts/stability_long.py prints
+    96 particles take under a second on one thread; scripts/studies/stability_long.py prints
     the same for bigger scenes and an elastic flyer (contact)."""
     sim = clamped_lattice_with_random_velocities(safety)
     c = (max_frequency(sim) * sim.dt_s / 2) ** 2

@@ -10,7 +10,7 @@ import pytest
 from lsmshock.config import Config, config_reference, config_to_toml, load_config
 from lsmshock.schema import ConfigError
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def write(tmp_path: Path, text: str) -> Path:

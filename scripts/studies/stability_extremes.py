@@ -15,10 +15,10 @@
   dynamical matrix; dt forced past the bound on the Simulation): how the run ends
   (healthy, or the step at which Simulation.healthy() reports the blow-up), energy error,
   broken bonds.
-* ``geometry``: the degenerate geometries (``GEOMETRIES``, which tests/test_extremes.py
-  runs too) at 300 m/s.
+* ``geometry``: the degenerate geometries (``lsmshock.scenes.GEOMETRIES``, which
+  tests/test_extremes.py runs too) at 300 m/s.
 
-    python scripts/stability_extremes.py [velocity|dt|geometry ...] [--length 100e-6]
+    python scripts/studies/stability_extremes.py [velocity|dt|geometry ...] [--length 100e-6]
         [--width 20e-6] [--porous] [--threads 1]
 """
 
@@ -36,43 +36,10 @@ from lsmshock import statics
 from lsmshock.config import load_config
 from lsmshock.loading import wave_speeds
 from lsmshock.sample import build_sample
+from lsmshock.scenes import GEOMETRIES, UNBREAKABLE
 from lsmshock.solver import Simulation
 
-#: Fracture energies no impact here can reach (U_s = 5e-4 J a bond): a purely elastic run.
-UNBREAKABLE = ["fracture.grain_energy_j_m2=1e9", "fracture.gb_energy_j_m2=1e9"]
 VELOCITIES = (1.0, 3.0, 10.0, 30.0, 100.0, 300.0, 1000.0, 3000.0)
-#: The degenerate geometries of the issue (piston at the left unless a flyer is named).
-GEOMETRIES = {
-    "porosity 0": [
-        "lattice.length_m=40e-6",
-        "lattice.width_m=20e-6",
-        "grains.size_m=5e-6",
-        "voids.porosity=0",
-    ],
-    "porosity 40 %": [
-        "lattice.length_m=40e-6",
-        "lattice.width_m=30e-6",
-        "grains.size_m=5e-6",
-        "voids.porosity=0.4",
-        "voids.diameter_m=4e-6",
-        "voids.tolerance=0.01",
-    ],
-    "one void": [
-        "lattice.length_m=40e-6",
-        "lattice.width_m=20e-6",
-        "grains.enabled=false",
-        "voids.explicit=[{x_m=20e-6, y_m=10e-6, diameter_m=10e-6}]",
-    ],
-    "one grain": ["lattice.length_m=20e-6", "lattice.width_m=10e-6", "grains.size_m=14e-6"],
-    "4 x 4 lattice": [
-        "lattice.length_m=2e-6",
-        "lattice.width_m=3.5e-6",
-        "grains.enabled=false",
-        "loading.kind=flyer",
-        "loading.flyer_thickness_m=2e-6",
-    ],
-    "one grain wide": ["lattice.length_m=60e-6", "lattice.width_m=8e-6", "grains.size_m=8e-6"],
-}
 
 
 def scene(sets: list[str], dt_s: float | None = None) -> Simulation:

@@ -11,8 +11,8 @@ stay local, as the source's isolated-void figures show (four shear cracks, fragm
 filling the void), or cross the whole periodic width, as the 0.5 % runs' damage maps show
 (README "Reproduction")?
 
-    python scripts/void_band.py                      # every variant, ~6 min here
-    python scripts/void_band.py --only default width_0.4mm --time 2.2e-7
+    python scripts/studies/void_band.py                      # every variant, ~6 min here
+    python scripts/studies/void_band.py --only default width_0.4mm --time 2.2e-7
 """
 
 from __future__ import annotations

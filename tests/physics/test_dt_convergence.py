@@ -4,7 +4,7 @@ Contact friction is capped at c |v_t| below the Coulomb limit, c = m / (12 T), f
 explicit scheme's stability (kernels/contact.py). With T = Δt, as lsmshock first had it,
 the law itself changed with the step: a finer step gave stronger friction at low slip,
 and a void collapsing under the 300 m/s flyer broke 19 % fewer bonds by 200 ns at 0.2 x
-the bound than at 0.9 x (155 298 against 191 588; ``scripts/friction_cap_series.sh``).
+the bound than at 0.9 x (155 298 against 191 588; ``scripts/studies/friction_cap_series.sh``).
 With T a fixed fraction of the network's bound (``contact.friction_cap_time``), the step
 only integrates the one law: the 0.4 x 0.2 mm polycrystal with one 50 µm void broke
 191 690 bonds by 200 ns at Δt = 0.1 x the bound and 191 588 at 0.9 x (T = 0.9 x), where
@@ -22,7 +22,7 @@ from lsmshock.config import load_config
 from lsmshock.sample import build_sample
 from lsmshock.solver import Simulation, TimeStepTooLarge
 
-SMALL = Path(__file__).resolve().parents[1] / "configs" / "small.toml"
+SMALL = Path(__file__).resolve().parents[2] / "configs" / "small.toml"
 
 
 def broken_bonds(dt_safety: float, cap_time: float) -> int:

@@ -15,7 +15,7 @@ default) and 0.9 (close to the bound min_i √(2 m / Σ_j ‖k_ij‖), MODEL.md 
   unaccounted_energy_j over the flyer's kinetic energy at the end of the impact and at
   the end of the run, and its drift in between.
 
-    python scripts/stability_long.py [--steps 100000] [--threads 1] [--size 10e-6]
+    python scripts/studies/stability_long.py [--steps 100000] [--threads 1] [--size 10e-6]
 
 A few hundred particles step 10-20x faster on one thread than on two (``--threads``).
 """
@@ -34,9 +34,9 @@ from lsmshock.config import load_config
 from lsmshock.loading import wave_speeds
 from lsmshock.observables import bond_forces_at
 from lsmshock.sample import build_sample
+from lsmshock.scenes import UNBREAKABLE
 from lsmshock.solver import Simulation
 
-UNBREAKABLE = ["fracture.grain_energy_j_m2=1e9", "fracture.gb_energy_j_m2=1e9"]
 CHUNK = 1000
 
 

@@ -8,9 +8,9 @@
 # capped unless given); broken bonds at 100 and 200 ns are read from each run's
 # series.csv and printed as a table.
 #
-#   scripts/friction_cap_series.sh                       # every row, into runs/cap_series
-#   OUT=runs/x ROWS="dt09_T09 dt01_T09" scripts/friction_cap_series.sh
-#   THREADS=1 JOBS=2 scripts/friction_cap_series.sh      # two runs at a time, 1 thread each
+#   scripts/studies/friction_cap_series.sh                       # every row, into runs/cap_series
+#   OUT=runs/x ROWS="dt09_T09 dt01_T09" scripts/studies/friction_cap_series.sh
+#   THREADS=1 JOBS=2 scripts/studies/friction_cap_series.sh      # two runs at a time, 1 thread each
 set -euo pipefail
 
 OUT=${OUT:-runs/cap_series}

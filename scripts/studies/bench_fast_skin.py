@@ -5,7 +5,7 @@ candidates, flyer debris at up to 2 km/s) and times ``Simulation.advance(steps)`
 ``contact.fast_skin`` values given, alternating in one process (so the machine's load
 hits all alike), counting the pair-list rebuilds.
 
-    NUMBA_NUM_THREADS=1 python scripts/bench_fast_skin.py runs/pzt_9p3 0.3 1.0 0.3 1.0
+    NUMBA_NUM_THREADS=1 python scripts/studies/bench_fast_skin.py runs/pzt_9p3 0.3 1.0 0.3 1.0
 """
 
 from __future__ import annotations

@@ -21,7 +21,7 @@ from lsmshock.observables import SERIES_COLUMNS
 from lsmshock.workflows.run import run_directory
 from lsmshock.workflows.sample_dir import write_sample_dir
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SMALL = ROOT / "configs" / "small.toml"
 SHORT = [
     "run.duration_s=3e-9",

@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 from lsmshock import __version__
 from lsmshock.cli import app
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SMALL = str(ROOT / "configs" / "small.toml")
 runner = CliRunner()
 

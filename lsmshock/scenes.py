@@ -1,0 +1,90 @@
+"""Named scenes and damage knobs shared by the tests, the benchmarks and the studies, so
+that each geometry is written once (as ``--set`` lists on top of the defaults).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from lsmshock.config import Config, load_config
+
+#: A small porous polycrystal (150 x 80 µm, 6 µm voids at 8 %, 8 µm grains).
+SMALL = [
+    "lattice.length_m=150e-6",
+    "lattice.width_m=80e-6",
+    "grains.size_m=8e-6",
+    "voids.diameter_m=6e-6",
+    "voids.porosity=0.08",
+]
+#: Fracture energies no impact here can reach (U_s = 5e-4 J a bond): a purely elastic run.
+UNBREAKABLE = ["fracture.grain_energy_j_m2=1e9", "fracture.gb_energy_j_m2=1e9"]
+#: The degenerate geometries of the stability checks (piston at the left unless a flyer
+#: is named).
+GEOMETRIES = {
+    "porosity 0": [
+        "lattice.length_m=40e-6",
+        "lattice.width_m=20e-6",
+        "grains.size_m=5e-6",
+        "voids.porosity=0",
+    ],
+    "porosity 40 %": [
+        "lattice.length_m=40e-6",
+        "lattice.width_m=30e-6",
+        "grains.size_m=5e-6",
+        "voids.porosity=0.4",
+        "voids.diameter_m=4e-6",
+        "voids.tolerance=0.01",
+    ],
+    "one void": [
+        "lattice.length_m=40e-6",
+        "lattice.width_m=20e-6",
+        "grains.enabled=false",
+        "voids.explicit=[{x_m=20e-6, y_m=10e-6, diameter_m=10e-6}]",
+    ],
+    "one grain": ["lattice.length_m=20e-6", "lattice.width_m=10e-6", "grains.size_m=14e-6"],
+    "4 x 4 lattice": [
+        "lattice.length_m=2e-6",
+        "lattice.width_m=3.5e-6",
+        "grains.enabled=false",
+        "loading.kind=flyer",
+        "loading.flyer_thickness_m=2e-6",
+    ],
+    "one grain wide": ["lattice.length_m=60e-6", "lattice.width_m=8e-6", "grains.size_m=8e-6"],
+}
+PARTICLES_PER_UM2 = 1.155  # at 1 µm spacing: 2 / √3
+
+
+def dense_config(n: float) -> Config:
+    """A dense single crystal of about ``n`` particles under a 10 m/s piston (2 columns):
+    width 0.4 mm x √(n / 1e6), the benchmarks' elastic scene."""
+    width_um = 400 * (n / 1e6) ** 0.5
+    total_um = n / (PARTICLES_PER_UM2 * width_um)
+    sets = [f"lattice.width_m={width_um * 1e-6:.6e}"]
+    sets += [f"lattice.length_m={(total_um - 2) * 1e-6:.6e}", "grains.enabled=false"]
+    sets += ["voids.porosity=0.0", "loading.kind=piston", "loading.piston_columns=2"]
+    return load_config(None, [*sets, "loading.velocity_m_s=10"])
+
+
+def break_bonds(intact: np.ndarray, nbr: np.ndarray, fraction: float, seed: int = 0) -> int:
+    """Break ``fraction`` of the bonds at random in the bitmask ``intact`` (in place),
+    both slots of each (i's slot k and j's slot k + 3), as kernels/bonds.py does. Returns
+    the count broken."""
+    i, k = np.nonzero(nbr[:, :3] >= 0)  # each bond once: slots 0-2 of its first end
+    rng = np.random.default_rng(seed)
+    pick = rng.random(len(i)) < fraction
+    i, k = i[pick], k[pick]
+    j = nbr[i, k]
+    np.bitwise_and.at(intact, i, (~(1 << k) & 0xFF).astype(np.uint8))
+    np.bitwise_and.at(intact, j, (~(1 << ((k + 3) % 6)) & 0xFF).astype(np.uint8))
+    return len(i)
+
+
+def broken_fractions(
+    intact: np.ndarray, nbr: np.ndarray, in_sample: np.ndarray
+) -> tuple[float, float]:
+    """(broken / bonds of the whole scene, broken / bonds with both ends in the sample):
+    a bond is counted once, from slots 0-2 of its first end, broken when its bit is clear."""
+    i, k = np.nonzero(nbr[:, :3] >= 0)
+    broken = (intact[i] >> k.astype(np.uint8) & 1) == 0
+    own = in_sample[i] & in_sample[nbr[i, k]]
+    return float(broken.mean()), float(broken[own].mean())

@@ -1,0 +1,83 @@
+"""checkpoint.npz: the State written and read back, the versions this code reads, and the
+one it refuses."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import small_config
+
+from lsmshock.io.checkpoint import (
+    V1_ACC,
+    CheckpointError,
+    load_checkpoint,
+    save_checkpoint,
+    state_arrays,
+    state_from_arrays,
+)
+from lsmshock.kernels.records import ACC_DTYPE
+from lsmshock.sample import build_sample
+from lsmshock.solver import Simulation
+
+
+@pytest.fixture(scope="module")
+def stepped():
+    """A small porous scene under a flyer, stepped until bonds broke."""
+    cfg = small_config("loading.kind=flyer", "loading.velocity_m_s=600")
+    sim = Simulation(build_sample(cfg)[0], cfg)
+    sim.advance(300)
+    assert sim.broken_counts()[0] > 0
+    return sim
+
+
+def _same(a, b):
+    assert a.step == b.step
+    for name in ("u", "v", "f", "intact", "acc", "slot_power", "slot_energy", "stick"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert x.dtype == y.dtype and np.array_equal(x, y), name
+    for name in ("cand", "offsets", "partners", "fast", "ref", "half_skin2"):
+        assert np.array_equal(getattr(a.pairs, name), getattr(b.pairs, name)), name
+    assert tuple(a.pairs.grid[:4]) == tuple(b.pairs.grid[:4])
+
+
+def test_a_checkpoint_holds_the_state_bit_for_bit(stepped, tmp_path):
+    save_checkpoint(tmp_path / "c.npz", stepped.state, {"n_frames": 3}, with_stick=True)
+    back, meta = load_checkpoint(tmp_path / "c.npz")
+    _same(stepped.state, back)
+    assert meta == {"n_frames": 3}
+
+
+def _as_version_1(state, with_pairs: bool) -> dict:
+    """The arrays an lsmshock of format 1 wrote for ``state`` (acc as 10 indexed floats)."""
+    a = {k: v for k, v in state_arrays(state, with_stick=False).items() if k != "format_version"}
+    a["acc"] = np.array([float(state.acc[name][0]) for name in V1_ACC])
+    if not with_pairs:
+        a = {k: v for k, v in a.items() if not k.startswith("pairs_")}
+    return a
+
+
+def test_version_1_is_read_and_resumes_onto_the_same_trajectory(stepped):
+    old = state_from_arrays(_as_version_1(stepped.state, with_pairs=True))
+    assert old.acc.dtype == ACC_DTYPE
+    _same(stepped.state, old)
+    cfg = stepped.cfg
+    ahead, resumed = Simulation(stepped.sample, cfg), Simulation(stepped.sample, cfg)
+    ahead.restore(stepped.state.copy())
+    resumed.restore(old)
+    ahead.advance(40, keep_pairs=True)
+    resumed.advance(40, keep_pairs=True)
+    assert resumed.state_sha256() == ahead.state_sha256()
+
+
+def test_version_1_without_a_pair_list_gets_one_built(stepped):
+    old = state_from_arrays(_as_version_1(stepped.state, with_pairs=False))
+    assert old.pairs is None
+    sim = Simulation(stepped.sample, stepped.cfg)
+    sim.restore(old)
+    assert old.pairs is not None and len(old.pairs.cand) > 0
+
+
+def test_a_newer_version_is_refused(stepped):
+    arrays = state_arrays(stepped.state, with_stick=False) | {"format_version": np.array(99)}
+    with pytest.raises(CheckpointError, match="format 99 is newer"):
+        state_from_arrays(arrays)
