@@ -148,7 +148,12 @@ def run_cmd(
         bool, typer.Option(help="Continue an interrupted run from its last checkpoint.")
     ] = False,
     threads: Annotated[
-        int | None, typer.Option(min=1, help="Numba threads [default: all cores].")
+        int | None,
+        typer.Option(
+            min=1,
+            help="Numba threads [default: the CPUs this process may use, at most "
+            "SLURM_CPUS_PER_TASK].",
+        ),
     ] = None,
 ) -> None:
     """Run the lattice-spring shock simulation of a config into its own directory.
@@ -160,6 +165,7 @@ def run_cmd(
     Example: lsmshock run configs/small.toml --set run.duration_s=20e-9
     """
     cfg = _load(config, set_)
+    _check_threads(threads)
     if overwrite and resume:
         _err("error: --overwrite and --resume exclude each other")
         raise typer.Exit(EXIT_BAD_INPUT)
@@ -208,6 +214,16 @@ def run_cmd(
         f"{result.summary['bond_updates_per_s']:.3g} bond-updates/s"
     )
     raise typer.Exit(result.exit_code)
+
+
+def _check_threads(threads: int | None) -> None:
+    """Exit 2 before any work when ``--threads`` is more than this process may use."""
+    from lsmshock.threads import threads_error
+
+    msg = threads_error(threads)
+    if msg is not None:
+        _err(f"error: {msg}")
+        raise typer.Exit(EXIT_BAD_INPUT)
 
 
 class _ProgressBar:
@@ -331,7 +347,12 @@ def validate_cmd(
         bool, typer.Option(help="Replace files in an existing directory.")
     ] = False,
     threads: Annotated[
-        int | None, typer.Option(min=1, help="Numba threads [default: all cores].")
+        int | None,
+        typer.Option(
+            min=1,
+            help="Numba threads [default: the CPUs this process may use, at most "
+            "SLURM_CPUS_PER_TASK].",
+        ),
     ] = None,
     plot: Annotated[bool, typer.Option(help="Draw validation.png.")] = True,
 ) -> None:
@@ -352,6 +373,7 @@ def validate_cmd(
     from lsmshock.validation import configs
     from lsmshock.workflows.validate import mode_of, run_validation, table_text
 
+    _check_threads(threads)
     try:
         configs(mode_of(quick), set_ or [])
         target = prepare_dir(out if out is not None else Path("runs") / "validate", overwrite)

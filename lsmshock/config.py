@@ -129,6 +129,19 @@ class Fracture:
 @dataclass(frozen=True)
 class Model:
     plane: Literal["stress", "strain"] = key("stress", "2-D elasticity: plane stress or strain")
+    law: Literal["seed", "rotational"] = key(
+        "seed",
+        "spring law: seed (the source's FE-mapped linear springs, MODEL.md §3a) or "
+        "rotational (co-rotational bonds between particles that turn: objective, "
+        "conserves momentum, angular momentum and energy through fracture, MODEL.md §3b)",
+    )
+    bending_ratio: float = key(
+        1 / 12,
+        "rotational law: bending stiffness kb = bending_ratio x ks l^2 (1/12 is the "
+        "beam-consistent value; it does not enter E or nu)",
+        ge=0,
+        le=10,
+    )
 
 
 @dataclass(frozen=True)

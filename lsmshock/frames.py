@@ -46,6 +46,15 @@ FIELDS: dict[str, FrameField] = {
         lambda s: s.state.intact,
     ),
 }
+#: what the rotational law adds (model.law = "rotational")
+SPIN: dict[str, FrameField] = {
+    "rotation_rad": FrameField(
+        FieldSpec(1, np.float32, "rad"), "particle rotation θ", lambda s: s.state.theta
+    ),
+    "angular_velocity_rad_s": FrameField(
+        FieldSpec(1, np.float32, "rad/s"), "particle angular velocity ω", lambda s: s.state.omega
+    ),
+}
 OPTIONAL: dict[str, FrameField] = {
     "bond_force_n": FrameField(
         FieldSpec(12, np.float32, "N"),
@@ -58,6 +67,8 @@ OPTIONAL: dict[str, FrameField] = {
 def frame_fields(cfg: Config) -> dict[str, FrameField]:
     """The fields a run of ``cfg`` writes, in order."""
     out = dict(FIELDS)
+    if cfg.model.law == "rotational":
+        out |= SPIN
     if cfg.output.bond_forces:
         out["bond_force_n"] = OPTIONAL["bond_force_n"]
     return out

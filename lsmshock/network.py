@@ -5,7 +5,8 @@ tri-mask of that bond (which of its two triangles are FE elements, see springs.p
 its threshold. A bond sits in two slots: (i, k) and (j, k + 3). Forces are gathered per
 particle over its slots, so no two threads write the same particle and results do not
 depend on the thread count (STYLE.md). A bond with no triangle has no FE stiffness; it is
-left out of the network (counted in ``n_dropped_bonds``) and its ends meet by contact.
+left out of the network under the seed law (counted in ``n_dropped_bonds``) and its
+ends meet by contact; the rotational law keeps it (its springs need no triangle).
 
 The bit k of ``intact[i]`` says slot k holds an unbroken bond; both ends of a bond
 decide on breaking with bitwise-identical arithmetic, so the two bits agree.
@@ -21,7 +22,7 @@ import numpy as np
 
 from lsmshock import springs
 from lsmshock.config import Config
-from lsmshock.kernels.records import Bonds
+from lsmshock.kernels.records import Bonds, SpringLaw
 from lsmshock.sample import Sample
 
 N_SLOTS = 6
@@ -46,8 +47,13 @@ class Network:
     spacing_m: float
     area_m2: float  # particle area A = (sqrt 3 / 2) l^2
     thickness_m: float
-    contact_kn: float  # interior kn, the contact stiffness (MODEL.md §5)
+    contact_kn: float  # the contact stiffness: the law's interior kn (MODEL.md §5)
     n_dropped_bonds: int
+    law: str = "seed"  # the spring law, model.law
+    rot_kn: float = 0.0  # rotational law: kn (N/m), ks (N/m), kb (N m/rad), I (kg m^2)
+    rot_ks: float = 0.0
+    rot_kb: float = 0.0
+    inertia_kg_m2: float = 0.0
 
     @property
     def n(self) -> int:
@@ -72,6 +78,21 @@ class Network:
             width=self.width_m,
         )
 
+    @cached_property
+    def spring_law(self) -> SpringLaw:
+        """The kernels' record of the spring law (kernels/records.py)."""
+        return SpringLaw(
+            rotational=self.rotational,
+            kn=self.rot_kn,
+            ks=self.rot_ks,
+            kb=self.rot_kb,
+            inertia=self.inertia_kg_m2,
+        )
+
+    @property
+    def rotational(self) -> bool:
+        return self.law == "rotational"
+
     @property
     def uniform_threshold(self) -> bool:
         return self.threshold_j.shape == (1, 1)
@@ -89,10 +110,41 @@ class Network:
 
     def stable_dt(self) -> float:
         """Conservative bound Δt ≤ min_i √(2 m / Σ_j ‖k_ij‖) (MODEL.md §7), with the
-        contact stiffness on the missing slots (a surface particle may be pressed)."""
+        contact stiffness on the missing slots (a surface particle may be pressed).
+        Under the rotational law, 2 / √λ with λ the Gershgorin bound of the
+        mass-weighted stiffness over translations and rotations (``rotational_rows``)."""
         missing = N_SLOTS - np.count_nonzero(self.neighbour >= 0, axis=1)
+        if self.rotational:
+            lam = self.rotational_rows(missing).max()
+            return float(2.0 / math.sqrt(lam))
         k = self.stiffness_sum() + missing * self.contact_kn
         return float(math.sqrt(2 * self.mass_kg / k.max()))
+
+    def rotational_rows(self, missing: np.ndarray) -> np.ndarray:
+        """Gershgorin row sums (n, 3) (1/s²) of the rotational law's stiffness at the
+        reference state over √m (x, y) and √I (θ), the rows of particle i: x, y, θ.
+
+        Per bond (i, j), along n with s = n turned by +90°, the reference Hessian is
+        kn g_n g_nᵀ + ks g_s g_sᵀ + kb g_b g_bᵀ with g_n = (−n, 0, n, 0), g_s = (−s, −l/2,
+        s, −l/2), g_b = (0, −1, 0, 1) over (u_i, θ_i, u_j, θ_j); each row sums |H_ab| /
+        √(m_a m_b) over both ends' columns. Missing slots add 2 kn_contact / m to the
+        translational rows (contact, as the seed bound does)."""
+        m, inertia, l = self.mass_kg, self.inertia_kg_m2, self.spacing_m
+        kn, ks, kb = self.rot_kn, self.rot_ks, self.rot_kb
+        n = self.directions
+        s = np.stack([-n[:, 1], n[:, 0]], axis=1)
+        a_n, a_s = np.abs(n), np.abs(s)
+        mi = math.sqrt(m * inertia)
+        per_dir = np.zeros((N_SLOTS, 3))
+        for c in range(2):
+            per_dir[:, c] = kn * a_n[:, c] * a_n.sum(1) * 2 / m + ks * a_s[:, c] * (
+                a_s.sum(1) * 2 / m + l / mi
+            )
+        per_dir[:, 2] = ks * (l / 2) * (a_s.sum(1) * 2 / mi + l / inertia) + 2 * kb / inertia
+        bonded = (self.neighbour >= 0).astype(float)  # (n, 6)
+        rows = bonded @ per_dir
+        rows[:, :2] += (2 * self.contact_kn / m) * missing[:, None]
+        return rows
 
 
 def slot_of(dx: np.ndarray, dy: np.ndarray) -> np.ndarray:
@@ -113,14 +165,18 @@ def build_network(sample: Sample, cfg: Config) -> Network:
     nbr[i, k], nbr[j, (k + 3) % 6] = j, i
     bid[i, k], bid[j, (k + 3) % 6] = ids, ids
     tri = _triangle_masks(nbr)
-    dropped = (nbr >= 0) & (tri == 0)
+    # a seed-law bond with no triangle has no FE stiffness; a rotational bond needs none
+    dropped = (nbr >= 0) & (tri == 0) & (cfg.model.law == "seed")
     n_dropped = int(dropped.sum()) // 2
     nbr[dropped], bid[dropped] = -1, -1
 
     m = cfg.material
     t, l = sample.thickness_m, sample.spacing_m
-    blocks = springs.block_table(m.youngs_modulus_pa, m.shear_modulus_pa, t, cfg.model.plane)
-    kn, _ = springs.interior_constants(m.youngs_modulus_pa, m.shear_modulus_pa, t, cfg.model.plane)
+    e, g, plane = m.youngs_modulus_pa, m.shear_modulus_pa, cfg.model.plane
+    blocks = springs.block_table(e, g, t, plane)
+    kn, _ = springs.interior_constants(e, g, t, plane)
+    rot = cfg.model.law == "rotational"
+    rot_kn, rot_ks = springs.rotational_constants(e, g, t, plane) if rot else (0.0, 0.0)
     thr_b = sample.bond_threshold_j
     if thr_b.size and np.all(thr_b == thr_b[0]):
         threshold = np.full((1, 1), thr_b[0])
@@ -130,6 +186,7 @@ def build_network(sample: Sample, cfg: Config) -> Network:
         threshold = np.where(bid >= 0, thr_b[np.maximum(bid, 0)], np.inf).astype(np.float32)
     bits = (nbr >= 0).astype(np.uint8) << np.arange(N_SLOTS, dtype=np.uint8)
     area = math.sqrt(3) / 2 * l * l
+    mass = m.density_kg_m3 * area * t
     return Network(
         reference_m=x0.copy(),
         neighbour=nbr.astype(np.int32),
@@ -141,13 +198,19 @@ def build_network(sample: Sample, cfg: Config) -> Network:
         blocks=blocks,
         knks=springs.bond_frame_constants(blocks),
         directions=springs.directions(),
-        mass_kg=m.density_kg_m3 * area * t,
+        mass_kg=mass,
         width_m=sample.width_m,
         spacing_m=l,
         area_m2=area,
         thickness_m=t,
-        contact_kn=kn,
+        contact_kn=rot_kn if rot else kn,
         n_dropped_bonds=n_dropped,
+        law=cfg.model.law,
+        rot_kn=rot_kn,
+        rot_ks=rot_ks,
+        rot_kb=cfg.model.bending_ratio * rot_ks * l * l if rot else 0.0,
+        # a disk of radius l / 2 (touching its neighbours at the bond midpoints): m r² / 2
+        inertia_kg_m2=mass * l * l / 8 if rot else 0.0,
     )
 
 

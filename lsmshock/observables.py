@@ -19,6 +19,7 @@ from lsmshock.config import Run
 from lsmshock.kernels import bonds as kb
 from lsmshock.kernels import contact as kc
 from lsmshock.kernels import integrate as ki
+from lsmshock.kernels import rotational as kr
 from lsmshock.kernels.records import Particles
 from lsmshock.network import Network
 from lsmshock.state import State
@@ -35,8 +36,38 @@ def positions(net: Network, state: State) -> np.ndarray:
 
 
 def kinetic_energy(net: Network, state: State, not_driven: np.ndarray) -> float:
-    """½ m Σ |v|² over the particles that are not driven (J)."""
-    return 0.5 * net.mass_kg * float(ki.velocity_sums(state.v, not_driven)[0])
+    """½ m Σ |v|² over the particles that are not driven, plus ½ I Σ ω² under the
+    rotational law (J)."""
+    ke = 0.5 * net.mass_kg * float(ki.velocity_sums(state.v, not_driven)[0])
+    if net.rotational:
+        ke += 0.5 * net.inertia_kg_m2 * spin_sum(state.omega, not_driven)
+    return ke
+
+
+def spin_sum(omega: np.ndarray, not_driven: np.ndarray) -> float:
+    """Σ ω² over the particles that are not driven (rad²/s²), serial (any thread count
+    rounds the same)."""
+    w = omega[not_driven.astype(bool)]
+    return float(np.dot(w, w))
+
+
+def angular_momentum(net: Network, state: State, not_driven: np.ndarray) -> float:
+    """L_z about the origin of the reference frame, orbital m Σ x × v plus spin I Σ ω,
+    over the particles that are not driven (kg m²/s). Positions are the unwrapped
+    x0 + u (the y period is not folded in), so L is conserved by a free sample."""
+    keep = not_driven.astype(bool)
+    x = (net.reference_m + state.u)[keep]
+    v = state.v[keep]
+    orbital = net.mass_kg * float(np.sum(x[:, 0] * v[:, 1] - x[:, 1] * v[:, 0]))
+    spin = net.inertia_kg_m2 * float(np.sum(state.omega[keep])) if net.rotational else 0.0
+    return orbital + spin
+
+
+def fracture_energy(state: State) -> float:
+    """Energy the broken bonds held when they broke, cumulative (J): the rotational law's
+    ledger (0 under the seed law, whose per-bond energy is not defined once its
+    elements are incomplete)."""
+    return float(state.fracture.sum())
 
 
 def momentum_x(net: Network, state: State, not_driven: np.ndarray) -> float:
@@ -45,10 +76,14 @@ def momentum_x(net: Network, state: State, not_driven: np.ndarray) -> float:
 
 
 def elastic_energy(net: Network, state: State) -> float:
-    """½ uᵀ K u = −½ Σ u·f_bond (exact while K is symmetric, MODEL.md §3a) plus the
+    """The bonds' energy: ½ uᵀ K u = −½ Σ u·f_bond under the seed law (exact while K is
+    symmetric, MODEL.md §3a), Σ U under the rotational law (kernels/rotational.py); plus the
     contact energy ½ kn (l − r)² of the last step (pair list and broken bonds), J."""
     per = np.empty(net.n)
-    kb.bond_energy(state.particles, net.record, per)
+    if net.rotational:
+        kr.rotational_energy(state.particles, net.record, net.spring_law, per)
+    else:
+        kb.bond_energy(state.particles, net.record, per)
     contact = float(state.pairs.energy.sum()) if state.pairs is not None else 0.0
     return float(np.sum(per)) + contact + float(state.slot_energy.sum())
 
@@ -78,13 +113,26 @@ def bond_forces_at(net: Network, u: np.ndarray, intact: np.ndarray) -> np.ndarra
 
 
 def slot_forces(net: Network, state: State) -> np.ndarray:
-    """Force on each particle from each of its 6 slots, (n, 6, 2) N (0 where none)."""
+    """Force on each particle from each of its 6 slots, (n, 6, 2) N (0 where none), under
+    either spring law (kernels/bonds.py, kernels/rotational.py)."""
     out = np.zeros((net.n, 6, 2))
+    l, law = net.spacing_m, net.spring_law
     for k in range(6):
         on = ((state.intact >> k) & 1).astype(bool)
         j = net.neighbour[on, k]
         d = state.u[j] - state.u[on]
-        out[on, k] = np.einsum("pab,pb->pa", net.blocks[k, net.tri_mask[on, k]], d)
+        if not net.rotational:
+            out[on, k] = np.einsum("pab,pb->pa", net.blocks[k, net.tri_mask[on, k]], d)
+            continue
+        r = l * net.directions[k] + d
+        dist = np.hypot(r[:, 0], r[:, 1])
+        n_k = net.directions[k]
+        alpha = np.arctan2(n_k[0] * r[:, 1] - n_k[1] * r[:, 0], r @ n_k)
+        half = 0.5 * (state.theta[on] + state.theta[j])
+        gamma = (alpha - half + np.pi) % (2 * np.pi) - np.pi
+        a = law.kn * (dist - l) / dist
+        c = law.ks * l * l * gamma / dist**2
+        out[on, k] = a[:, None] * r + c[:, None] * np.stack([-r[:, 1], r[:, 0]], axis=1)
     return out
 
 
@@ -94,7 +142,10 @@ def stress(sim: Simulation) -> np.ndarray:
     on copies of the state's outputs."""
     net, state, stepper = sim.net, sim.state, sim.stepper
     w = np.zeros((net.n, 3))
-    kb.bond_virial(state.particles, net.record, w)
+    if net.rotational:
+        kr.rotational_virial(state.particles, net.record, net.spring_law, w)
+    else:
+        kb.bond_virial(state.particles, net.record, w)
     pairs = state.pairs
     if pairs is not None and len(pairs.cand):
         c = len(pairs.cand)
@@ -102,10 +153,11 @@ def stress(sim: Simulation) -> np.ndarray:
             state,
             pairs=pairs._replace(power=np.zeros(c), energy=np.zeros(c), virial=np.zeros((c, 3))),
         )
-        stepper.contact_forces(scratch, np.zeros_like(state.u), want_virial=True)
+        scratch_moment = np.zeros_like(state.moment)
+        stepper.contact_forces(scratch, np.zeros_like(state.u), True, scratch_moment)
         w[pairs.cand] += scratch.pairs.virial
     slots = state.slots._replace(power=state.slot_power.copy(), energy=state.slot_energy.copy())
-    p = state.particles._replace(f=np.zeros_like(state.u))
+    p = state.particles._replace(f=np.zeros_like(state.u), moment=np.zeros_like(state.moment))
     kc.slot_contacts(p, net.record, stepper.law, slots, w, True, stepper.dt_s, False)
     return w / (2 * net.area_m2 * net.thickness_m)
 
@@ -164,10 +216,13 @@ class Observed:
     def put_in_j(self) -> float:
         return self.work_j + self.sim.kinetic0_j
 
+    @property
+    def fracture_j(self) -> float:
+        return fracture_energy(self.sim.state)
+
     def unaccounted_j(self) -> float:
-        return (
-            self.work_j + self.sim.kinetic0_j - self.kinetic_j - self.elastic_j - self.dissipated_j
-        )
+        held = self.kinetic_j + self.elastic_j + self.dissipated_j + self.fracture_j
+        return self.work_j + self.sim.kinetic0_j - held
 
     def rear_velocity(self) -> float:
         rear = self.sim.loading.rear
@@ -186,7 +241,11 @@ class Column:
 SERIES: tuple[Column, ...] = (
     Column("time_s", "simulated time", lambda o: o.sim.time_s),
     Column("step", "steps done", lambda o: o.sim.state.step),
-    Column("kinetic_energy_j", "½ m Σ|v|² of the particles not driven", lambda o: o.kinetic_j),
+    Column(
+        "kinetic_energy_j",
+        "½ m Σ|v|² (+ ½ I Σω², rotational law) of the particles not driven",
+        lambda o: o.kinetic_j,
+    ),
     Column(
         "elastic_energy_j",
         "energy of the bonds and contacts (spring friction's stretches included)",
@@ -202,9 +261,14 @@ SERIES: tuple[Column, ...] = (
         "dissipated_energy_j", "energy taken by the dashpot and friction", lambda o: o.dissipated_j
     ),
     Column(
+        "fracture_energy_j",
+        "energy the broken bonds held when they broke (rotational law; 0 under seed)",
+        lambda o: o.fracture_j,
+    ),
+    Column(
         "unaccounted_energy_j",
-        "work + initial kinetic − kinetic − elastic − dissipated: integration error and the "
-        "seed law's defects",
+        "work + initial kinetic − kinetic − elastic − dissipated − fracture: integration "
+        "error, and the seed law's defects",
         lambda o: o.unaccounted_j(),
     ),
     Column("broken_bonds", "bonds broken, all regions, each once", lambda o: o.broken[0]),
@@ -255,7 +319,7 @@ def health(obs: Observed, run: Run) -> tuple[bool, str]:
             f"kinetic energy {ke:.3g} J exceeds {run.runaway_factor:g}"
             f" x the energy put in ({put_in:.3g} J)"
         )
-    held = ke + obs.elastic_j + obs.dissipated_j
+    held = ke + obs.elastic_j + obs.dissipated_j + obs.fracture_j
     created = held - put_in
     allowed = run.energy_creation_limit * max(put_in, 0.0)
     if put_in > 0 and created > allowed:

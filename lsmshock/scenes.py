@@ -4,9 +4,12 @@ that each geometry is written once (as ``--set`` lists on top of the defaults).
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from lsmshock.config import Config, load_config
+from lsmshock.sample import Sample
 
 #: A small porous polycrystal (150 x 80 µm, 6 µm voids at 8 %, 8 µm grains).
 SMALL = [
@@ -88,3 +91,36 @@ def broken_fractions(
     broken = (intact[i] >> k.astype(np.uint8) & 1) == 0
     own = in_sample[i] & in_sample[nbr[i, k]]
     return float(broken.mean()), float(broken[own].mean())
+
+
+def free_disc(sample: Sample, radius_m: float) -> Sample:
+    """The particles of ``sample`` within ``radius_m`` of its centre, with the bonds among
+    them, as a free body: every particle a sample particle, no voids, and a y period ten
+    diameters wide, so nothing meets its periodic image. A periodic box does not conserve
+    angular momentum (a bond across the seam pulls on particles a period apart); a free
+    disc does, so the conservation tests step one. ``radius_m`` must keep the disc a
+    spacing inside the box (ValueError otherwise)."""
+    x = sample.position_m
+    centre = np.array([0.5 * (x[:, 0].min() + x[:, 0].max()), 0.5 * sample.width_m])
+    if radius_m > 0.5 * sample.width_m - sample.spacing_m:
+        raise ValueError(f"radius_m = {radius_m:g}: at most {0.5 * sample.width_m:g} - l")
+    keep = np.flatnonzero(np.hypot(*(x - centre).T) <= radius_m)
+    new = np.full(sample.n_particles, -1, np.int64)
+    new[keep] = np.arange(len(keep))
+    bonded = (new[sample.bonds[:, 0]] >= 0) & (new[sample.bonds[:, 1]] >= 0)
+    bonds = new[sample.bonds[bonded]].astype(sample.bonds.dtype)
+    return dataclasses.replace(
+        sample,
+        position_m=x[keep] - centre + [radius_m + 2 * sample.spacing_m, 10 * radius_m],
+        region=np.zeros(len(keep), sample.region.dtype),
+        lattice_row=sample.lattice_row[keep],
+        lattice_col=sample.lattice_col[keep],
+        bonds=bonds,
+        bond_class=sample.bond_class[bonded],
+        bond_threshold_j=sample.bond_threshold_j[bonded],
+        void_center_m=np.zeros((0, 2)),
+        void_diameter_m=np.zeros(0),
+        void_sites=np.zeros(0, np.int64),
+        grain_id=None if sample.grain_id is None else sample.grain_id[keep],
+        width_m=20 * radius_m,
+    )

@@ -46,6 +46,22 @@ def interior_constants(youngs: float, shear: float, thickness: float, plane: str
     )
 
 
+def rotational_constants(youngs: float, shear: float, thickness: float, plane: str):
+    """(kn, ks) of the rotational law (N/m), MODEL.md §3b: the energy-equivalent
+    constants of a co-rotational bond, kn = 2t(λ+μ)/√3, ks = 2t(μ−λ)/√3 (equal to
+    kn_seed − ks_seed and 4 ks_seed). Derivation: under a homogeneous strain ε with the
+    particles turning with the continuum, a bond along n takes δn = l n·ε·n and
+    δs = l s·ε·n. With the lattice sums Σ_k (n·ε·n)² = (3/8)((tr ε)² + 2 ε:ε) and
+    Σ_k (s·ε·n)² = (3/4) ε:ε − (3/8)(tr ε)² over the three bond directions of a particle
+    (area √3 l²/2), the energy per area is (1/√3)[(3/8)(kn − ks)(tr ε)² + (3/4)(kn + ks)
+    ε:ε]; equal to t (λ/2 (tr ε)² + μ ε:ε) when kn − ks = 4tλ/√3, kn + ks = 4tμ/√3."""
+    lam, mu = lame(youngs, shear, plane)
+    return (
+        2 * thickness * (lam + mu) / math.sqrt(3),
+        2 * thickness * (mu - lam) / math.sqrt(3),
+    )
+
+
 def directions() -> np.ndarray:
     """Unit vectors n_k at 60° k, (6, 2); n_{k+3} = −n_k exactly."""
     d = np.zeros((6, 2))

@@ -8,7 +8,7 @@ broken bonds).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -17,6 +17,8 @@ from lsmshock.loading import Loading
 from lsmshock.network import Network
 
 ARRAYS = ("u", "v", "f", "intact", "acc", "slot_power", "slot_energy", "stick")
+#: the rotational law's arrays: size n under it, size 0 under the seed law
+SPIN = ("theta", "omega", "moment", "fracture")
 
 
 @dataclass(eq=False)
@@ -30,6 +32,9 @@ class State:
     last step; stick (n, 6) the spring-slider stretches (m, zero under the capped law);
     pairs the contact pair list as it stands, so that a resumed run rebuilds where an
     uninterrupted one does (None: to be built, as after an old checkpoint without one).
+    Under the rotational law (size n; size 0 under the seed law): theta (n,) rotation
+    (rad), omega (n,) angular velocity (rad/s), moment (n,) the last step's moment
+    (N m), fracture (n,) energy released by broken bonds, cumulative (J).
     """
 
     step: int
@@ -42,6 +47,10 @@ class State:
     slot_energy: np.ndarray
     stick: np.ndarray
     pairs: PairList | None = None
+    theta: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    omega: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    moment: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    fracture: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @classmethod
     def initial(cls, net: Network, loading: Loading) -> State:
@@ -50,6 +59,7 @@ class State:
         n = net.n
         v = loading.v0.copy()
         v[loading.driven] = loading.v_drive
+        spin = {name: np.zeros(n if net.rotational else 0) for name in SPIN}
         return cls(
             step=0,
             u=np.zeros((n, 2)),
@@ -60,12 +70,22 @@ class State:
             slot_power=np.zeros(n),
             slot_energy=np.zeros(n),
             stick=np.zeros((n, 6)),
+            **spin,
         )
 
     @property
     def particles(self) -> Particles:
         """The kernels' view of u, v, f and intact (the same arrays)."""
-        return Particles(u=self.u, v=self.v, f=self.f, intact=self.intact)
+        return Particles(
+            u=self.u,
+            v=self.v,
+            f=self.f,
+            intact=self.intact,
+            theta=self.theta,
+            omega=self.omega,
+            moment=self.moment,
+            fracture=self.fracture,
+        )
 
     @property
     def slots(self) -> SlotContacts:
@@ -79,7 +99,7 @@ class State:
             pairs = type(self.pairs)(
                 *(x if isinstance(x, tuple) else np.copy(x) for x in self.pairs)
             )
-        arrays = {k: np.copy(getattr(self, k)) for k in ARRAYS}
+        arrays = {k: np.copy(getattr(self, k)) for k in ARRAYS + SPIN}
         return State(step=self.step, pairs=pairs, **arrays)
 
     def accumulator(self, name: str) -> float:

@@ -95,13 +95,20 @@ class Stepper:
         state.pairs = self.pair_policy.build(self.net, state.particles, state.acc)
         self.rebuilds += 1
 
-    def contact_forces(self, state: State, f: np.ndarray, want_virial: bool = False) -> None:
-        """Add the pair-list contacts (slow and fast) at the current state to ``f``; the
-        pair list's power, energy (and virial) outputs are written."""
+    def contact_forces(
+        self,
+        state: State,
+        f: np.ndarray,
+        want_virial: bool = False,
+        moment: np.ndarray | None = None,
+    ) -> None:
+        """Add the pair-list contacts (slow and fast) at the current state to ``f`` (and
+        their friction torques to ``moment``, the state's when None, under the
+        rotational law); the pair list's power, energy (and virial) are written."""
         pairs = state.pairs
         if pairs is None or not len(pairs.cand):
             return
-        p = state.particles._replace(f=f)
+        p = state.particles._replace(f=f, moment=state.moment if moment is None else moment)
         b = self.net.record
         kc.contact_forces(p, b, self.law, pairs, want_virial)
         if len(pairs.fast):
@@ -130,6 +137,7 @@ class Stepper:
                 self.control,
                 state.particles,
                 b,
+                self.net.spring_law,
                 self.law,
                 state.pairs,
                 state.slots,

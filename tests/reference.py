@@ -235,3 +235,41 @@ def run_steps_ref(nsteps, dt, net, law, u, v, f, intact, drive):
         v[free] += h * f[free]
         v[driven] = vd
     return u, v, f, intact, ledger
+
+
+def rotational_ref(x0, u, theta, bonds, kn, ks, kb, spacing, width, thr=None):
+    """The rotational law bond by bond (MODEL.md §3b), a plain loop over the bond list
+    ``bonds`` (b, 2) i < j: chord angle from the absolute atan2 of the current vector
+    (folded periodically in y) minus the reference angle, then wrapped. Returns
+    (forces (n, 2), moments (n,), energy, broken (b,) bool, released energy): with
+    ``thr`` (b,) thresholds U_s, bonds with ½ kn ⟨δn⟩₊² + ½ ks δs² ≥ U_s break first and
+    carry nothing; ``released`` is the U they held but its compressive normal part
+    (which the contact of the broken pair takes over)."""
+    n = len(u)
+    f = np.zeros((n, 2))
+    m = np.zeros(n)
+    energy = released = 0.0
+    broken = np.zeros(len(bonds), bool)
+    for b, (i, j) in enumerate(bonds):
+        r0 = x0[j] - x0[i]
+        r0[1] -= width * round(r0[1] / width)
+        r = r0 + u[j] - u[i]
+        phi0 = math.atan2(r0[1], r0[0])
+        dist = math.hypot(r[0], r[1])
+        alpha = math.atan2(r[1], r[0]) - phi0
+        gamma = math.remainder(alpha - 0.5 * (theta[i] + theta[j]), 2 * math.pi)
+        dn, ds, dth = dist - spacing, spacing * gamma, theta[j] - theta[i]
+        u_bond = 0.5 * (kn * dn * dn + ks * ds * ds + kb * dth * dth)
+        if thr is not None and 0.5 * (kn * max(dn, 0.0) ** 2 + ks * ds * ds) >= thr[b]:
+            broken[b] = True
+            released += u_bond - 0.5 * kn * min(dn, 0.0) ** 2  # compression: to the contact
+            continue
+        energy += u_bond
+        nv = r / dist
+        sv = np.array([-nv[1], nv[0]])
+        f_j = -kn * dn * nv - ks * spacing * ds / dist * sv
+        f[j] += f_j
+        f[i] -= f_j
+        m[i] += 0.5 * ks * spacing * ds + kb * dth
+        m[j] += 0.5 * ks * spacing * ds - kb * dth
+    return f, m, energy, broken, released

@@ -1,15 +1,17 @@
 """``checkpoint.npz``: the run's State at a chunk boundary, written atomically.
 
-Format version 2 (``format_version`` = 2)::
+Format version 3 (``format_version`` = 3)::
 
     step ()  u, v, f (n, 2) f8  intact (n,) u1  acc (1,) records.ACC_DTYPE
     slot_power, slot_energy (n,) f8  [stick (n, 6) f8: only under the spring friction]
+    [theta, omega, moment, fracture (n,) f8: only under the rotational law]
     pairs_cand, pairs_offsets, pairs_partners, pairs_fast (i8)  pairs_ref (c, 2)
     pairs_half_skin2 (c,)  pairs_grid_scalars (4,) = (x0, cell_w, nx, ny)
     pairs_grid_start, pairs_grid_order (i8)
     meta_<name> () scalars of the run (frames written, wall time)
 
-Version 1 (no ``format_version``; lsmshock up to 7f0f1b8) held ``acc`` as a float64
+Version 2 is version 3 without the rotational law's arrays (``read_v2``). Version 1
+(no ``format_version``; lsmshock up to 7f0f1b8) held ``acc`` as a float64
 array of 10 indexed slots, and before that no pair list; ``read_v1`` reads both. A
 newer version than this code knows is refused.
 """
@@ -23,9 +25,9 @@ import numpy as np
 from lsmshock.contact import with_outputs
 from lsmshock.io.outdir import atomic_path
 from lsmshock.kernels.records import CellGrid, new_accumulators
-from lsmshock.state import State
+from lsmshock.state import SPIN, State
 
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
 DYNAMIC = ("u", "v", "f", "intact", "slot_power", "slot_energy")
 PAIR_LIST = ("cand", "offsets", "partners", "fast", "ref", "half_skin2")
 
@@ -35,7 +37,7 @@ class CheckpointError(ValueError):
 
 
 def state_arrays(state: State, with_stick: bool) -> dict[str, np.ndarray]:
-    """The arrays of ``state`` under their version-2 names. ``with_stick``: carry the
+    """The arrays of ``state`` under their version-3 names. ``with_stick``: carry the
     spring friction's stretches (all zero under the capped law: 48 bytes a particle
     that the checkpoint need not hold)."""
     out = {"format_version": np.array(FORMAT_VERSION), "step": np.array(state.step)}
@@ -43,6 +45,8 @@ def state_arrays(state: State, with_stick: bool) -> dict[str, np.ndarray]:
     out["acc"] = state.acc
     if with_stick:
         out["stick"] = state.stick
+    if len(state.theta):
+        out |= {name: getattr(state, name) for name in SPIN}
     if state.pairs is not None:
         p = state.pairs
         out |= {f"pairs_{name}": getattr(p, name) for name in PAIR_LIST}
@@ -72,7 +76,7 @@ def load_checkpoint(path: str | Path) -> tuple[State, dict]:
 def state_from_arrays(arrays: dict[str, np.ndarray], where: str = "checkpoint") -> State:
     """The State of ``state_arrays``' output, or of a version-1 checkpoint's arrays."""
     version = int(arrays["format_version"]) if "format_version" in arrays else 1
-    readers = {1: read_v1, 2: read_v2}
+    readers = {1: read_v1, 2: read_v2, 3: read_v3}
     if version not in readers:
         raise CheckpointError(
             f"{where}: checkpoint format {version} is newer than this lsmshock reads "
@@ -90,6 +94,14 @@ def read_v2(a: dict[str, np.ndarray]) -> State:
         stick=a["stick"] if "stick" in a else np.zeros((n, 6)),
         pairs=_pairs(a),
     )
+
+
+def read_v3(a: dict[str, np.ndarray]) -> State:
+    state = read_v2(a)
+    if "theta" in a:
+        for name in SPIN:
+            setattr(state, name, a[name])
+    return state
 
 
 # version 1's accumulator slots (kernels/integrate.py ACC_* up to 7f0f1b8)

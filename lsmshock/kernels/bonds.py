@@ -27,9 +27,16 @@ def bond_forces(p, b):
     """Write bond forces into ``p.f`` (n, 2); clear the ``p.intact`` bits of bonds that
     break. ``p``: Particles, ``b``: Bonds (``b.thr2``: twice the thresholds, 2 U_s (J),
     per slot (n, 6) or (1, 1) if ``b.uniform_thr``)."""
-    u, f, intact = p.u, p.f, p.intact
-    nbr, tri, thr2, uniform_thr = b.nbr, b.tri, b.thr2, b.uniform_thr
-    blocks, knks, dirs = b.blocks, b.knks, b.dirs
+    u = p.u
+    f = p.f
+    intact = p.intact
+    nbr = b.nbr
+    tri = b.tri
+    thr2 = b.thr2
+    uniform_thr = b.uniform_thr
+    blocks = b.blocks
+    knks = b.knks
+    dirs = b.dirs
     n = u.shape[0]
     for i in prange(n):
         fx = 0.0
@@ -65,7 +72,11 @@ def bond_energy(p, b, out):
     """e_i = −½ u_i · Σ_k S[k, m] (u_j − u_i) over intact slots into ``out`` (n,) (J):
     Σ_i e_i = ½ uᵀ K u, the elastic energy, while K is symmetric (MODEL.md §3a). Per
     particle, so a serial sum of ``out`` rounds the same for any thread count."""
-    u, intact, nbr, tri, blocks = p.u, p.intact, b.nbr, b.tri, b.blocks
+    u = p.u
+    intact = p.intact
+    nbr = b.nbr
+    tri = b.tri
+    blocks = b.blocks
     for i in prange(u.shape[0]):
         fx = 0.0
         fy = 0.0
@@ -102,15 +113,13 @@ def count_broken_slots(intact0, intact):
 def bond_virial(p, b, out):
     """Σ_j r_ij ⊗ f_ij per particle over intact bonds, as (xx, yy, xy) in ``out`` (n, 3),
     r_ij = l n_k + u_j − u_i the current bond vector (N m). No fracture check here."""
-    u, intact, nbr, tri, blocks, dirs, spacing = (
-        p.u,
-        p.intact,
-        b.nbr,
-        b.tri,
-        b.blocks,
-        b.dirs,
-        b.spacing,
-    )
+    u = p.u
+    intact = p.intact
+    nbr = b.nbr
+    tri = b.tri
+    blocks = b.blocks
+    dirs = b.dirs
+    spacing = b.spacing
     n = u.shape[0]
     for i in prange(n):
         sxx = 0.0

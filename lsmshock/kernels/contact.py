@@ -5,13 +5,19 @@ For two particles closer than l that share no intact bond, with r̂ from i to j:
     f_i = −kn (l − r) r̂ + min(μ kn (l − r), c_cap |v_t|) v̂_t,   v_t the tangential part
     of v_j − v_i,  c_cap = m / (12 T),  Δt ≤ T,
 
-so friction drags i along with j and never exceeds μ f_n. The cap keeps the explicit
-scheme stable at low slip speed: a pair's friction cannot reverse its slip within one
-step even with six contacts (c_cap Δt / m ≤ 1/12), where a plain regularised Coulomb law
-of small slip velocity is a stiff damper that blows up (c Δt / m > 2). T is a fixed
-fraction of the network's stability bound (contact.friction_cap_time), not the step: a
-cap tied to Δt made the law itself change with Δt, and with it the damage of a
-shattering void (README "Speed against accuracy").
+so friction drags i along with j and never exceeds μ f_n. Under the rotational law
+(particles that turn, kernels/rotational.py) w is the relative velocity of the contact
+points at ± r/2, w = v_j − v_i + ½ (ω_i + ω_j) (r_y, −r_x), and the friction's torque
+½ r × f_i turns both particles alike (M_i = M_j = ½ r × f_i: with the orbital r × f_j
+the pair's angular momentum is conserved); a pair turning rigidly has w = 0. Here
+v_t is the tangential part of w.
+
+The cap keeps the explicit scheme stable at low slip speed: a pair's friction cannot
+reverse its slip within one step even with six contacts (c_cap Δt / m ≤ 1/12), where a
+plain regularised Coulomb law of small slip velocity is a stiff damper that blows up
+(c Δt / m > 2). T is a fixed fraction of the network's stability bound
+(contact.friction_cap_time), not the step: a cap tied to Δt made the law itself change
+with Δt, and with it the damage of a shattering void (README "Speed against accuracy").
 Only particles that miss a bond can touch a non-neighbour, so the candidate list holds
 just those; a serial cell list (cells of at least the cutoff) builds the pair list in a
 fixed order, so the result does not depend on the thread count.
@@ -214,16 +220,31 @@ def contact_forces(p, b, law, pairs, want_virial):
     power dissipated (W, half of each pair) into ``pairs.power`` and the contact energy
     (J, half of ½ kn (l − r)² per pair) into ``pairs.energy``; with ``want_virial`` also
     Σ_j r_ij ⊗ f_ij as (xx, yy, xy) into ``pairs.virial`` (c, 3)."""
-    x0, u, v, f = b.x0, p.u, p.v, p.f
-    cand, offsets, partners = pairs.cand, pairs.offsets, pairs.partners
-    power, energy, virial = pairs.power, pairs.energy, pairs.virial
-    kn, mu, c_cap, spacing, width = law.kn, law.mu, law.c_cap, b.spacing, b.width
+    x0 = b.x0
+    u = p.u
+    v = p.v
+    f = p.f
+    cand = pairs.cand
+    offsets = pairs.offsets
+    partners = pairs.partners
+    power = pairs.power
+    energy = pairs.energy
+    virial = pairs.virial
+    kn = law.kn
+    mu = law.mu
+    c_cap = law.c_cap
+    spacing = b.spacing
+    width = b.width
+    omega = p.omega
+    moment = p.moment
+    spin = omega.shape[0] > 0
     for a in prange(cand.shape[0]):
         i = cand[a]
         xi = x0[i, 0] + u[i, 0]
         yi = x0[i, 1] + u[i, 1]
         fx = 0.0
         fy = 0.0
+        mz = 0.0
         pw = 0.0
         en = 0.0
         wxx = 0.0
@@ -239,17 +260,24 @@ def contact_forces(p, b, law, pairs, want_virial):
                 continue
             wx = v[j, 0] - v[i, 0]
             wy = v[j, 1] - v[i, 1]
+            if spin:
+                ws = 0.5 * (omega[i] + omega[j])
+                wx += ws * ry
+                wy -= ws * rx
             px, py, pp, pe = pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing)
             pw += 0.5 * pp  # each pair is seen from both ends
             en += 0.5 * pe
             fx += px
             fy += py
+            mz += 0.5 * (rx * py - ry * px)
             if want_virial:
                 wxx += rx * px
                 wyy += ry * py
                 wxy += 0.5 * (rx * py + ry * px)
         f[i, 0] += fx
         f[i, 1] += fy
+        if spin:
+            moment[i] += mz
         power[a] = pw
         energy[a] = en
         if want_virial:
@@ -276,7 +304,11 @@ def candidate_state(x0, u, v, cand):
 def max_drift_ratio2(p, b, pairs):
     """Largest (displacement since the pair list was built / half its skin)² over the
     candidates: above 1, some pair may have come into contact unlisted."""
-    x0, u, cand, ref, half_skin2 = b.x0, p.u, pairs.cand, pairs.ref, pairs.half_skin2
+    x0 = b.x0
+    u = p.u
+    cand = pairs.cand
+    ref = pairs.ref
+    half_skin2 = pairs.half_skin2
     m = 0.0
     for a in prange(cand.shape[0]):
         i = cand[a]
@@ -314,25 +346,42 @@ def slot_contacts(p, b, law, slots, virial, want_virial, dt, advance):
     closes; it is ≥ 0 but where f_n falls and the shear reverses past the opposite
     limit within one step (a second-order remainder). s = 0 while the ends are apart.
     s is a scalar along t̂, which turns with the pair: without particle spin a pair
-    turning as a rigid body also stretches it (as the linear bonds resist rotation).
+    turning as a rigid body also stretches it (as the linear bonds resist rotation);
+    under the rotational law w carries the spin terms and a rigid turn does not.
     Both ends see r, w and t̂ negated, so they keep bitwise-equal s and exert opposite
     forces. A new contact starts with s = 0: the bond's shear load is not handed over.
     """
-    u, v, f, intact = p.u, p.v, p.f, p.intact
-    nbr, intact0, dirs, spacing = b.nbr, b.intact0, b.dirs, b.spacing
-    kn, mu, c_cap, kt = law.kn, law.mu, law.c_cap, law.kt
-    power, energy, stick = slots.power, slots.energy, slots.stick
+    u = p.u
+    v = p.v
+    f = p.f
+    intact = p.intact
+    nbr = b.nbr
+    intact0 = b.intact0
+    dirs = b.dirs
+    spacing = b.spacing
+    kn = law.kn
+    mu = law.mu
+    c_cap = law.c_cap
+    kt = law.kt
+    power = slots.power
+    energy = slots.energy
+    stick = slots.stick
+    omega = p.omega
+    moment = p.moment
+    spin = omega.shape[0] > 0
     total = 0.0
     for i in prange(u.shape[0]):
         lost = np.int64(intact0[i]) & ~np.int64(intact[i])
         if lost == 0:
             continue
-        fx, fy, pw, en = _slot_particle(
-            i, lost, u, v, nbr, dirs, kn, mu, c_cap, spacing, virial, want_virial, stick, kt,
-            dt, advance,
+        fx, fy, mz, pw, en = _slot_particle(
+            i, lost, u, v, omega, nbr, dirs, kn, mu, c_cap, spacing, virial, want_virial,
+            stick, kt, dt, advance,
         )  # fmt: skip
         f[i, 0] += fx
         f[i, 1] += fy
+        if spin:
+            moment[i] += mz
         power[i] = pw
         energy[i] = en
         total += pw
@@ -341,14 +390,17 @@ def slot_contacts(p, b, law, slots, virial, want_virial, dt, advance):
 
 @njit()
 def _slot_particle(
-    i, lost, u, v, nbr, dirs, kn, mu, c_cap, spacing, virial, want_virial, stick, kt, dt, advance
-):
-    """Force (fx, fy), friction power and contact energy of particle i's broken slots
-    ``lost`` (``slot_contacts``)."""
+    i, lost, u, v, omega, nbr, dirs, kn, mu, c_cap, spacing, virial, want_virial, stick, kt,
+    dt, advance,
+):  # fmt: skip
+    """Force (fx, fy), moment (the friction's, 0 without spin), friction power and
+    contact energy of particle i's broken slots ``lost`` (``slot_contacts``)."""
     fx = 0.0
     fy = 0.0
+    mz = 0.0
     pw = 0.0
     en = 0.0
+    spin = omega.shape[0] > 0
     for k in range(6):
         if (lost >> k) & 1:
             j = nbr[i, k]
@@ -357,9 +409,13 @@ def _slot_particle(
             rx = spacing * dirs[k, 0] + dx
             ry = spacing * dirs[k, 1] + dy
             r2 = rx * rx + ry * ry
+            wx = v[j, 0] - v[i, 0]
+            wy = v[j, 1] - v[i, 1]
+            if spin:
+                ws = 0.5 * (omega[i] + omega[j])
+                wx += ws * ry
+                wy -= ws * rx
             if r2 < spacing * spacing and r2 > 0.0:
-                wx = v[j, 0] - v[i, 0]
-                wy = v[j, 1] - v[i, 1]
                 if kt > 0.0:
                     px, py, pp, pe = _spring_slider(
                         rx, ry, wx, wy, kn, mu, spacing, stick, i, k, kt, dt, advance
@@ -370,6 +426,7 @@ def _slot_particle(
                 en += 0.5 * pe
                 fx += px
                 fy += py
+                mz += 0.5 * (rx * py - ry * px)
                 if want_virial:
                     virial[i, 0] += rx * px
                     virial[i, 1] += ry * py
@@ -378,10 +435,10 @@ def _slot_particle(
                 # the ends part: the spring lets go of what it held and of the step's work
                 s0 = stick[i, k]
                 r = math.sqrt(r2)
-                step = ((v[j, 1] - v[i, 1]) * rx - (v[j, 0] - v[i, 0]) * ry) / r * dt
+                step = (wy * rx - wx * ry) / r * dt
                 pw += 0.5 * (0.5 * kt * s0 * step + 0.5 * kt * s0 * s0) / dt
                 stick[i, k] = 0.0
-    return fx, fy, pw, en
+    return fx, fy, mz, pw, en
 
 
 @njit()

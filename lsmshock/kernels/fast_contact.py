@@ -57,9 +57,19 @@ def _touch(a, c, p, b, law, pairs, want_virial):
     """Contact of candidates a and c (positions in ``pairs.cand``) if closer than l and
     not lattice neighbours: forces on both, half the power and energy to each; returns
     the pair's friction power (W)."""
-    x0, u, v, f, nbr = b.x0, p.u, p.v, p.f, b.nbr
-    power, energy, virial = pairs.power, pairs.energy, pairs.virial
-    kn, mu, c_cap, spacing, width = law.kn, law.mu, law.c_cap, b.spacing, b.width
+    x0 = b.x0
+    u = p.u
+    v = p.v
+    f = p.f
+    nbr = b.nbr
+    power = pairs.power
+    energy = pairs.energy
+    virial = pairs.virial
+    kn = law.kn
+    mu = law.mu
+    c_cap = law.c_cap
+    spacing = b.spacing
+    width = b.width
     i = pairs.cand[a]
     j = pairs.cand[c]
     rx = x0[j, 0] + u[j, 0] - x0[i, 0] - u[i, 0]
@@ -73,11 +83,21 @@ def _touch(a, c, p, b, law, pairs, want_virial):
             return 0.0
     wx = v[j, 0] - v[i, 0]
     wy = v[j, 1] - v[i, 1]
+    omega = p.omega
+    if omega.shape[0] > 0:  # the rotational law: contact points at ± r/2 (contact.py)
+        ws = 0.5 * (omega[i] + omega[j])
+        wx += ws * ry
+        wy -= ws * rx
     px, py, pp, pe = pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing)
     f[i, 0] += px
     f[i, 1] += py
     f[j, 0] -= px
     f[j, 1] -= py
+    if omega.shape[0] > 0:
+        moment = p.moment
+        mz = 0.5 * (rx * py - ry * px)
+        moment[i] += mz
+        moment[j] += mz
     for e in (a, c):
         power[e] += 0.5 * pp
         energy[e] += 0.5 * pe
@@ -94,7 +114,11 @@ def fast_contacts(p, b, law, pairs, want_virial):
     ``pairs.cand``, searched in ``pairs.grid``) to ``p.f``, and add their power (W),
     energy (J) and, with ``want_virial``, virial (N m) to the per-candidate arrays
     ``contact_forces`` wrote; returns the friction power of these pairs (W)."""
-    x0, u, cand, fast, width = b.x0, p.u, pairs.cand, pairs.fast, b.width
+    x0 = b.x0
+    u = p.u
+    cand = pairs.cand
+    fast = pairs.fast
+    width = b.width
     grid_x0, cell_w, nx, ny = pairs.grid.x0, pairs.grid.cell_w, pairs.grid.nx, pairs.grid.ny
     start, order = pairs.grid.start, pairs.grid.order
     total = 0.0

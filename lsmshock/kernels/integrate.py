@@ -32,6 +32,7 @@ from lsmshock.kernels import njit
 from lsmshock.kernels.bonds import bond_forces, count_broken_slots
 from lsmshock.kernels.contact import contact_forces, max_drift_ratio2, slot_contacts
 from lsmshock.kernels.fast_contact import fast_contacts
+from lsmshock.kernels.rotational import rotational_forces, spin_kick, spin_kick_drift
 
 STOP_DONE, STOP_REBUILD = 0, 1
 
@@ -39,7 +40,10 @@ STOP_DONE, STOP_REBUILD = 0, 1
 @njit(parallel=True)
 def kick(p, drive, h):
     """v ← v + h f, driven particles v ← v_drive (``p``: Particles, ``drive``: Drive)."""
-    v, f, driven_mask, v_drive = p.v, p.f, drive.mask, drive.velocity
+    v = p.v
+    f = p.f
+    driven_mask = drive.mask
+    v_drive = drive.velocity
     for i in prange(v.shape[0]):
         if driven_mask[i]:
             v[i, 0] = v_drive[0]
@@ -58,8 +62,14 @@ def kick_drift(p, drive, h, ctl):
     otherwise underflows into subnormal numbers, on which every operation is ~50x slower
     (it doubled the cost of a whole step on a 1e6 lattice).
     """
-    u, v, f, driven_mask, v_drive = p.u, p.v, p.f, drive.mask, drive.velocity
-    dt, u_tiny, v_tiny = ctl.dt, ctl.u_tiny, ctl.v_tiny
+    u = p.u
+    v = p.v
+    f = p.f
+    driven_mask = drive.mask
+    v_drive = drive.velocity
+    dt = ctl.dt
+    u_tiny = ctl.u_tiny
+    v_tiny = ctl.v_tiny
     for i in prange(v.shape[0]):
         for c in range(2):
             if driven_mask[i]:
@@ -110,28 +120,41 @@ def dashpot(v, f, dash_idx, dash_c):
 
 
 @njit()
-def run_steps(nsteps, ctl, p, b, law, pairs, slots, drive, acc):
+def run_steps(nsteps, ctl, p, b, springs, law, pairs, slots, drive, acc):
     """Advance up to ``nsteps`` steps in place; returns (steps done, stop reason).
 
-    ``ctl`` Stepping, ``p`` Particles, ``b`` Bonds, ``law`` ContactLaw, ``pairs``
-    PairList, ``slots`` SlotContacts, ``drive`` Drive (kernels/records.py); ``acc`` the
-    accumulator record (records.ACC_DTYPE, shape (1,)).
+    ``ctl`` Stepping, ``p`` Particles, ``b`` Bonds, ``springs`` SpringLaw, ``law``
+    ContactLaw, ``pairs`` PairList, ``slots`` SlotContacts, ``drive`` Drive
+    (kernels/records.py); ``acc`` the accumulator record (records.ACC_DTYPE, shape (1,)).
+    Under the rotational law (θ, ω) take the same kicks and drifts as (u, v), with
+    h = Δt / 2I and the moments of kernels/rotational.py.
     """
     dt = ctl.dt
     a = acc[0]
-    f, v_drive, push = p.f, drive.velocity, drive.push
+    f = p.f
+    v_drive = drive.velocity
+    push = drive.push
     h = 0.5 * dt / b.mass
     h_plate = 0.5 * dt * drive.inv_mass
+    rotational = springs.rotational
+    h_spin = 0.5 * dt / springs.inertia if rotational else 0.0
     has_contact = pairs.cand.shape[0] > 0
     reason = STOP_DONE
     done = nsteps
     v_drive[0] += h_plate * (push + a["drive_fx_n"])
     kick_drift(p, drive, h, ctl)
+    if rotational:
+        spin_kick_drift(p, drive, h_spin, ctl, b.spacing)
     for step in range(nsteps):
         if step > 0:
             v_drive[0] += 2.0 * h_plate * (push + a["drive_fx_n"])
             kick_drift(p, drive, 2.0 * h, ctl)
-        bond_forces(p, b)
+            if rotational:
+                spin_kick_drift(p, drive, 2.0 * h_spin, ctl, b.spacing)
+        if rotational:
+            rotational_forces(p, b, springs, dt)
+        else:
+            bond_forces(p, b)
         a["friction_j"] += dt * slot_contacts(p, b, law, slots, pairs.virial, False, dt, True)
         if has_contact:
             contact_forces(p, b, law, pairs, False)
@@ -159,5 +182,7 @@ def run_steps(nsteps, ctl, p, b, law, pairs, slots, drive, acc):
             break
     v_drive[0] += h_plate * (push + a["drive_fx_n"])
     kick(p, drive, h)
+    if rotational:
+        spin_kick(p, drive, h_spin)
     a["broken_slots"] = count_broken_slots(b.intact0, p.intact)
     return done, reason

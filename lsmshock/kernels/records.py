@@ -6,9 +6,12 @@ field is read by name, so no call can swap two floats of a long positional list.
 record is built in one place (the constructor named in its docstring); tests build
 them by keyword.
 
-One rule for the kernels: read a record's arrays into locals before a ``prange`` loop
-(``u = p.u``) and index the locals inside it. Numba 0.68 compiles ``p.u[i, 0] += x``
-inside a ``prange`` body and silently writes nothing; a serial loop is not affected.
+One rule for the kernels: read a record's arrays into locals before a ``prange`` loop,
+one per statement (``u = p.u``), and index the locals inside it. Numba 0.68 compiles
+``p.u[i, 0] += x`` inside a ``prange`` body and silently writes nothing; it does the
+same to ``moment[i] = x`` after a four-name unpacking ``u, f, theta, moment = p.u, p.f,
+p.theta, p.moment`` (found with the rotational kernel; one name per statement writes).
+A serial loop is not affected.
 
 Units SI. n particles, c contact candidates, d driven particles, a dashpot particles.
 """
@@ -19,19 +22,29 @@ from typing import NamedTuple
 
 import numpy as np
 
+#: A size-0 array: the rotational fields of Particles under the seed law (never written).
+NO_SPIN = np.zeros(0)
+
 
 class Particles(NamedTuple):
     """What the kernels advance, per particle (built by ``lsmshock.state.State``).
 
     u (n, 2) f8 displacement from the reference position (m); v (n, 2) f8 velocity
     (m/s); f (n, 2) f8 force of the last step (N); intact (n,) u1 bitmask of the
-    slots whose bond holds.
+    slots whose bond holds. Under the rotational law (size n, else size 0): theta (n,)
+    rotation (rad), omega (n,) angular velocity (rad/s), moment (n,) moment of the last
+    step (N m), fracture (n,) energy released by the bonds broken at the particle, half
+    per end, cumulative (J).
     """
 
     u: np.ndarray
     v: np.ndarray
     f: np.ndarray
     intact: np.ndarray
+    theta: np.ndarray = NO_SPIN
+    omega: np.ndarray = NO_SPIN
+    moment: np.ndarray = NO_SPIN
+    fracture: np.ndarray = NO_SPIN
 
 
 class Bonds(NamedTuple):
@@ -58,6 +71,23 @@ class Bonds(NamedTuple):
     mass: float
     spacing: float
     width: float
+
+
+class SpringLaw(NamedTuple):
+    """Which spring law the bonds follow and the rotational law's constants
+    (``lsmshock.network.Network.spring_law``).
+
+    rotational: False for "seed" (the FE blocks of Bonds), True for "rotational"
+    (kernels/rotational.py); kn, ks (N/m) its normal and shear stiffness, kb (N m/rad)
+    its bending stiffness, inertia (kg m²) a particle's moment of inertia m l² / 8
+    (zeros under the seed law).
+    """
+
+    rotational: bool
+    kn: float
+    ks: float
+    kb: float
+    inertia: float
 
 
 class ContactLaw(NamedTuple):

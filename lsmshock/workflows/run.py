@@ -33,6 +33,7 @@ from lsmshock.io.series_csv import SeriesWriter
 from lsmshock.io.xdmf import write_xdmf
 from lsmshock.observables import SERIES_COLUMNS, contact_candidates
 from lsmshock.solver import Simulation
+from lsmshock.threads import use_threads
 
 EXIT = {"completed": 0, "failed": 1, "blowup": 3, "interrupted": 130}
 
@@ -113,11 +114,7 @@ def run_directory(
     progress: Callable[[dict], None] = lambda p: None,
 ) -> RunResult:
     """Run ``cfg`` in ``out``, which the caller prepared with sample.h5 in it."""
-    import numba
-
-    if threads is not None:
-        numba.set_num_threads(threads)
-    n_threads = numba.get_num_threads()
+    n_threads = use_threads(threads)
     log = (out / "log.txt").open("a" if resume else "w")
 
     def tell(msg: str) -> None:

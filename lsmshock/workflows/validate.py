@@ -24,6 +24,7 @@ import pandas as pd
 from lsmshock.config import config_to_toml
 from lsmshock.io.outdir import atomic_path, write_json, write_text
 from lsmshock.io.provenance import versions
+from lsmshock.threads import use_threads
 from lsmshock.validation import FULL, QUICK, Mode, Result, configs, validate
 
 
@@ -48,8 +49,7 @@ def run_validation(
     mode = mode_of(quick)
     cfgs = configs(mode, overrides)
     before = numba.get_num_threads()
-    if threads is not None:
-        numba.set_num_threads(threads)
+    use_threads(threads)
     t0 = time.perf_counter()
     try:
         n_threads = numba.get_num_threads()

@@ -102,6 +102,7 @@ def test_elastic_piston_profiles_and_gauges(piston_run):
     assert after.sigma_xx_pa.to_numpy() == pytest.approx(-RHO * C_L * 100.0, rel=0.01)
 
 
+@pytest.mark.slow
 def test_analysis_directory_contract(flyer_runs):
     runs, _ = flyer_runs
     a = runs[1] / "analysis"
@@ -163,6 +164,7 @@ def test_analysis_directory_contract(flyer_runs):
     assert {"profiles.png", "fronts.png", "damage_maps.png", "collapse.png", "gauges.png"} <= figs
 
 
+@pytest.mark.slow
 def test_comparison_of_runs(flyer_runs):
     runs, cmp_dir = flyer_runs
     table = pd.read_csv(cmp_dir / "comparison.csv")

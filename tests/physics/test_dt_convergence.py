@@ -37,6 +37,7 @@ def broken_bonds(dt_safety: float, cap_time: float) -> int:
     return sim.diagnostics()["broken_bonds"]
 
 
+@pytest.mark.slow
 def test_shattering_damage_is_the_same_at_two_steps_under_one_friction_law():
     """Physics: at T = 0.9 x the bound, Δt = 0.9 and 0.3 x break the same bonds within
     2 % (measured 24 210 / 24 081; 0.1 x: 24 277). The cap is a model parameter, not a

@@ -436,17 +436,40 @@ NEWTON_AFTER_SURFACE_BREAKS = pytest.mark.xfail(
 )
 
 
-@NEWTON_AFTER_SURFACE_BREAKS
-def test_breaking_a_void_rim_bond_leaves_no_net_force():
+#: the rotational law (kernels/rotational.py) has no elements to leave incomplete: each
+#: bond's forces cancel (F_j = −F_i) whatever breaks, so the same tests must pass for it
+SEED_XFAIL_ROTATIONAL_PASSES = [
+    pytest.param("seed", marks=NEWTON_AFTER_SURFACE_BREAKS),
+    "rotational",
+]
+
+
+def forces_at(sim: Simulation) -> np.ndarray:
+    """Bond forces at the state, without fracture, under either law."""
+    if not sim.net.rotational:
+        return bond_forces_at(sim.net, sim.state.u, sim.state.intact)
+    from lsmshock.kernels.rotational import rotational_forces
+
+    p = sim.state.particles._replace(
+        f=np.zeros_like(sim.state.u), intact=sim.state.intact.copy(),
+        moment=np.zeros(sim.net.n), fracture=np.zeros(sim.net.n),
+    )  # fmt: skip
+    b = sim.net.record._replace(thr2=np.full((1, 1), np.inf), uniform_thr=True)
+    rotational_forces(p, b, sim.net.spring_law, 0.0)
+    return p.f
+
+
+@pytest.mark.parametrize("law", SEED_XFAIL_ROTATIONAL_PASSES)
+def test_breaking_a_void_rim_bond_leaves_no_net_force(law):
     """Physics (the reproduction of the xfails below, no dynamics): internal forces sum to
     zero for any set of intact bonds. Under a uniform 0.1 % compression of the one-void
     sample they do (|Σ f| / Σ |f| = 4e-17); after breaking one bond of a one-triangle
     element on the void rim the rest sum to 1.28e-5 N, 5.7 % of the largest particle
     force; breaking an interior bond leaves 0."""
-    sim = scene(*GEOMETRIES["one void"])
+    sim = scene(*GEOMETRIES["one void"], f"model.law={law}")
     net, x0 = sim.net, sim.net.reference_m
     sim.state.u[:, 0] = -1e-3 * x0[:, 0]
-    f = bond_forces_at(sim.net, sim.state.u, sim.state.intact)
+    f = forces_at(sim)
     assert np.abs(f.sum(axis=0)).max() < 1e-12 * np.abs(f).max()
     rim = np.hypot(x0[:, 0] - 20e-6, x0[:, 1] - 10e-6) < 6.5e-6
     i, k = (
@@ -455,24 +478,29 @@ def test_breaking_a_void_rim_bond_leaves_no_net_force():
     j = int(net.neighbour[i, k])
     sim.state.intact[i] &= np.uint8(~(1 << k) & 0xFF)
     sim.state.intact[j] &= np.uint8(~(1 << ((k + 3) % 6)) & 0xFF)
-    f = bond_forces_at(sim.net, sim.state.u, sim.state.intact)
+    f = forces_at(sim)
     assert np.abs(f.sum(axis=0)).max() < 1e-12 * np.abs(f).max()
 
 
 @pytest.mark.parametrize(
-    "name",
+    "name,law",
     [
         pytest.param(
-            name, marks=NEWTON_AFTER_SURFACE_BREAKS if "void" in name or "40" in name else ()
+            name,
+            law,
+            marks=NEWTON_AFTER_SURFACE_BREAKS
+            if law == "seed" and ("void" in name or "40" in name)
+            else (),
         )
         for name in GEOMETRIES
+        for law in ("seed", "rotational")
     ],
 )
-def test_fracturing_runs_keep_newtons_third_law(name):
+def test_fracturing_runs_keep_newtons_third_law(name, law):
     """Physics: internal forces (bonds, contacts) cancel in pairs, so the x momentum of
     the free particles equals the impulse the piston gave (to 1e-6), or, for a flyer,
     the flyer's initial momentum, however many bonds break (300 m/s, 300 steps)."""
-    sim = scene(*GEOMETRIES[name], "loading.velocity_m_s=300")
+    sim = scene(*GEOMETRIES[name], "loading.velocity_m_s=300", f"model.law={law}")
     p0 = sim.momentum_x()
     sim.advance(300)
     assert sim.diagnostics()["broken_bonds"] > 0
@@ -482,7 +510,7 @@ def test_fracturing_runs_keep_newtons_third_law(name):
     assert sim.momentum_x() == pytest.approx(expected, rel=1e-6)
 
 
-@pytest.mark.xfail(
+ENERGY_AFTER_SURFACE_BREAKS = pytest.mark.xfail(
     strict=True,
     reason="energy is created after breaks of surface (one-triangle) bonds: (1) the slot "
     "contact that takes over a compressed broken bond has contact_kn = the interior kn, "
@@ -494,10 +522,17 @@ def test_fracturing_runs_keep_newtons_third_law(name):
     "unaccounted_energy_j = -7.6e-2 of the input (-6.3e-2 at dt / 4: not integration "
     "error)",
 )
-def test_fracture_creates_no_energy_in_a_40pc_porous_sample():
+
+
+@pytest.mark.parametrize(
+    "law", [pytest.param("seed", marks=ENERGY_AFTER_SURFACE_BREAKS), "rotational"]
+)
+def test_fracture_creates_no_energy_in_a_40pc_porous_sample(law):
     """Physics: fracture only removes energy, so unaccounted_energy_j may fall below zero
-    by no more than the integration error (CREATED_AT_MOST, as for the dense runs)."""
-    sim = scene(*GEOMETRIES["porosity 40 %"], "loading.velocity_m_s=300")
+    by no more than the integration error (CREATED_AT_MOST, as for the dense runs). The
+    rotational law books the energy of each broken bond (fracture_energy_j) and its
+    contact takes over a compressed bond with the bond's own kn, so it must hold."""
+    sim = scene(*GEOMETRIES["porosity 40 %"], "loading.velocity_m_s=300", f"model.law={law}")
     sim.advance(300)
     d = sim.diagnostics()
     assert d["broken_bonds"] > 0

@@ -104,6 +104,7 @@ def test_periodic_static_test_of_a_dense_strip(plane):
     assert t["reaction_n"] > 0
 
 
+@pytest.mark.slow
 def test_load_bearing_keeps_a_dense_sample_and_cleans_a_porous_one():
     mode, cfg, sample = dense_strip(60e-6, 30e-6)
     same, removed = val.load_bearing(sample, cfg)

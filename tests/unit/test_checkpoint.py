@@ -22,10 +22,20 @@ from lsmshock.solver import Simulation
 
 @pytest.fixture(scope="module")
 def stepped():
-    """A small porous scene under a flyer, stepped until bonds broke."""
-    cfg = small_config("loading.kind=flyer", "loading.velocity_m_s=600")
+    """A tiny porous scene (~700 particles: the JIT-off lane steps it in pure Python)
+    under a flyer, stepped until bonds broke."""
+    cfg = small_config(
+        "lattice.length_m=36e-6",
+        "lattice.width_m=16e-6",
+        "voids.diameter_m=3e-6",
+        "voids.tolerance=0.01",
+        "grains.size_m=5e-6",
+        "loading.kind=flyer",
+        "loading.flyer_thickness_m=8e-6",
+        "loading.velocity_m_s=600",
+    )
     sim = Simulation(build_sample(cfg)[0], cfg)
-    sim.advance(300)
+    sim.advance(200)
     assert sim.broken_counts()[0] > 0
     return sim
 

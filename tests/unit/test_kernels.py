@@ -424,3 +424,15 @@ def test_velocity_sums_equal_numpy_over_the_particles_not_driven():
     assert s2 == pytest.approx(float(np.sum(v[not_driven] ** 2)), rel=1e-13)
     assert sx == pytest.approx(float(np.sum(v[not_driven, 0])), rel=1e-12)
     assert velocity_sums(v, np.zeros(1001, bool)) == (0.0, 0.0)
+
+
+def test_the_kernel_cache_is_keyed_on_every_kernel_source():
+    """Numba keys a cached function on its own file only; the cache directory is named by
+    a digest of all kernel sources (kernels/__init__.py), so an edit of a callee (bonds.py
+    under integrate.py's run_steps) cannot load stale machine code."""
+    import numba
+
+    from lsmshock import kernels
+
+    digest = kernels.kernel_digest()
+    assert len(digest) == 12 and numba.config.CACHE_DIR.endswith(digest)

@@ -1,0 +1,219 @@
+"""The "rotational" spring law: co-rotational bonds between particles that turn
+(docs/model.md §3b, MODEL.md §3b), gathered per particle with the fracture check.
+
+For slot k of particle i with neighbour j, reference vector r0 = l n_k (length l, angle
+φ0 = 60° k) and current vector r = l n_k + u_j − u_i:
+
+    δn = |r| − l                                   normal stretch (m)
+    α  = atan2(n_k × r, n_k · r)                   chord rotation, in (−π, π] (rad)
+    γ  = wrap(α − (θ_i + θ_j) / 2),  δs = l γ      shear, particle rotation removed (m)
+    Δθ = θ_j − θ_i                                 bending (rad)
+    U  = ½ kn δn² + ½ ks δs² + ½ kb Δθ²            (J)
+
+and its exact gradient, with n = r / |r| and s = n turned by +90°:
+
+    F_i = kn δn n + ks l δs / |r| s   (N),   M_i = ks l δs / 2 + kb Δθ   (N m)
+
+(F_j = −F_i, M_j = ks l δs / 2 − kb Δθ). A rigid motion changes none of δn, γ, Δθ, so it
+carries no force; per bond F_i + F_j = 0 and r × F_j + M_i + M_j = 0, so momentum,
+angular momentum (orbital + spin) and energy are conserved whatever breaks. The bond
+breaks for good when ½ kn ⟨δn⟩₊² + ½ ks δs² ≥ U_s (bending does not count: kb is a
+regularising choice, not a material constant, and a crack opens by stretch and shear).
+What it held joins ``p.fracture`` (J, cumulative, half at each end): ½ kn ⟨δn⟩₊² +
+½ ks δs² + ½ kb Δθ², all of U but the compressive normal part ½ kn ⟨−δn⟩₊², which the
+contact of the broken pair takes over unchanged (kernels/contact.py: f = kn (l − r),
+the same kn, so neither the force nor the energy jumps at the break).
+
+The two ends of a bond compute bitwise-equal δn, γ, Δθ² (r_ji = −r_ij exactly, the
+products in α are the same products, θ_i + θ_j commutes), so they agree on a break
+without talking to each other, as in kernels/bonds.py.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import prange
+
+from lsmshock.kernels import njit
+
+TWO_PI = 2.0 * math.pi
+
+
+@njit()
+def wrap(x):
+    """x − 2π round(x / 2π), in [−π, π] (rad)."""
+    return x - TWO_PI * math.floor(x / TWO_PI + 0.5)
+
+
+@njit()
+def bond_state(l, nx, ny, rx, ry, theta_i, theta_j):
+    """(|r|, δn, δs, Δθ) of one bond (m, m, m, rad): reference direction (nx, ny),
+    current vector (rx, ry) from i to j."""
+    dist = math.sqrt(rx * rx + ry * ry)
+    alpha = math.atan2(nx * ry - ny * rx, nx * rx + ny * ry)
+    gamma = wrap(alpha - 0.5 * (theta_i + theta_j))
+    return dist, dist - l, l * gamma, theta_j - theta_i
+
+
+@njit(parallel=True)
+def rotational_forces(p, b, law, dt):
+    """Write forces ``p.f`` (n, 2) and moments ``p.moment`` (n,); clear the ``p.intact``
+    bits of bonds that break and add the energy they held to ``p.fracture`` (n,).
+    ``p``: Particles (theta, moment, fracture of size n; v and omega the drift's, at the
+    half step), ``b``: Bonds (``b.thr2`` = 2 U_s), ``law``: SpringLaw (kn, ks, kb),
+    ``dt`` the step (s).
+
+    The energy booked at a break is the bond's at the half step before it, where its
+    force stopped acting for velocity Verlet: U + ½ Δt (F·v + M ω) summed over both
+    ends with the lost force and moment (U alone, at the step, would leave an error of
+    first order in Δt per break in the energy ledger)."""
+    u = p.u
+    v = p.v
+    f = p.f
+    intact = p.intact
+    theta = p.theta
+    omega = p.omega
+    moment = p.moment
+    fracture = p.fracture
+    nbr = b.nbr
+    thr2 = b.thr2
+    uniform_thr = b.uniform_thr
+    dirs = b.dirs
+    l = b.spacing
+    kn = law.kn
+    ks = law.ks
+    kb = law.kb
+    for i in prange(u.shape[0]):
+        fx = 0.0
+        fy = 0.0
+        mz = 0.0
+        released = 0.0
+        bits = intact[i]
+        for k in range(6):
+            if (bits >> k) & 1:
+                j = nbr[i, k]
+                nx = dirs[k, 0]
+                ny = dirs[k, 1]
+                rx = l * nx + (u[j, 0] - u[i, 0])
+                ry = l * ny + (u[j, 1] - u[i, 1])
+                dist, dn, ds, dth = bond_state(l, nx, ny, rx, ry, theta[i], theta[j])
+                dnp = max(dn, 0.0)
+                t2 = thr2[0, 0] if uniform_thr else thr2[i, k]
+                tearing = kn * dnp * dnp + ks * ds * ds  # 2 U_break
+                c = ks * l * ds / (dist * dist)  # across: ks l δs / |r| s = c (−r_y, r_x)
+                mi = 0.5 * ks * l * ds + kb * dth
+                if tearing >= t2:
+                    bits &= ~np.uint8(1 << k)
+                    # lost at the break: all but the compressive normal force (the contact's)
+                    a = kn * dnp / dist
+                    power = (a * rx - c * ry) * v[i, 0] + (a * ry + c * rx) * v[i, 1]
+                    released += 0.25 * (tearing + kb * dth * dth)
+                    released += 0.5 * dt * (power + mi * omega[i])
+                else:
+                    a = kn * dn / dist  # along r / |r|: kn δn n = a r
+                    fx += a * rx - c * ry
+                    fy += a * ry + c * rx
+                    mz += mi
+        f[i, 0] = fx
+        f[i, 1] = fy
+        moment[i] = mz
+        intact[i] = bits
+        fracture[i] += released
+
+
+@njit(parallel=True)
+def rotational_energy(p, b, law, out):
+    """½ Σ_k U over the intact slots of each particle into ``out`` (n,) (J): Σ out is the
+    energy of the bonds (each counted half at each end). No fracture check."""
+    u = p.u
+    intact = p.intact
+    theta = p.theta
+    nbr = b.nbr
+    dirs = b.dirs
+    l = b.spacing
+    kn = law.kn
+    ks = law.ks
+    kb = law.kb
+    for i in prange(u.shape[0]):
+        e = 0.0
+        bits = intact[i]
+        for k in range(6):
+            if (bits >> k) & 1:
+                j = nbr[i, k]
+                nx = dirs[k, 0]
+                ny = dirs[k, 1]
+                rx = l * nx + (u[j, 0] - u[i, 0])
+                ry = l * ny + (u[j, 1] - u[i, 1])
+                _, dn, ds, dth = bond_state(l, nx, ny, rx, ry, theta[i], theta[j])
+                e += 0.25 * (kn * dn * dn + ks * ds * ds + kb * dth * dth)
+        out[i] = e
+
+
+@njit(parallel=True)
+def rotational_virial(p, b, law, out):
+    """Σ_j sym(r_ij ⊗ F_i) per particle over intact bonds, (xx, yy, xy) into ``out``
+    (n, 3) (N m): the symmetric part of the bond virial, the material's stress once
+    divided by 2 A t (docs/model.md §8). No fracture check."""
+    u = p.u
+    intact = p.intact
+    theta = p.theta
+    nbr = b.nbr
+    dirs = b.dirs
+    l = b.spacing
+    kn = law.kn
+    ks = law.ks
+    for i in prange(u.shape[0]):
+        sxx = 0.0
+        syy = 0.0
+        sxy = 0.0
+        bits = intact[i]
+        for k in range(6):
+            if (bits >> k) & 1:
+                j = nbr[i, k]
+                nx = dirs[k, 0]
+                ny = dirs[k, 1]
+                rx = l * nx + (u[j, 0] - u[i, 0])
+                ry = l * ny + (u[j, 1] - u[i, 1])
+                dist, dn, ds, _ = bond_state(l, nx, ny, rx, ry, theta[i], theta[j])
+                a = kn * dn / dist
+                c = ks * l * ds / (dist * dist)
+                fx = a * rx - c * ry
+                fy = a * ry + c * rx
+                sxx += rx * fx
+                syy += ry * fy
+                sxy += 0.5 * (rx * fy + ry * fx)
+        out[i, 0] = sxx
+        out[i, 1] = syy
+        out[i, 2] = sxy
+
+
+@njit(parallel=True)
+def spin_kick_drift(p, drive, h_spin, ctl, l):
+    """ω ← ω + h M (driven particles: ω ← 0), then θ ← θ + Δt ω, h = Δt / 2I (or Δt / I
+    for the fused closing and opening half kicks); Δt = ctl.dt. Values below the
+    flush-to-zero floors of kick_drift over l (``ctl.u_tiny / l`` rad, ``ctl.v_tiny /
+    l`` rad/s) are set to zero, for the same reason (subnormal numbers ahead of a
+    front)."""
+    theta = p.theta
+    omega = p.omega
+    moment = p.moment
+    driven_mask = drive.mask
+    dt, th_tiny, w_tiny = ctl.dt, ctl.u_tiny / l, ctl.v_tiny / l
+    for i in prange(theta.shape[0]):
+        w = 0.0 if driven_mask[i] else omega[i] + h_spin * moment[i]
+        w = w if abs(w) > w_tiny else 0.0
+        th = theta[i] + dt * w
+        omega[i] = w
+        theta[i] = th if abs(th) > th_tiny else 0.0
+
+
+@njit(parallel=True)
+def spin_kick(p, drive, h_spin):
+    """ω ← ω + h M (driven particles: ω ← 0)."""
+    omega = p.omega
+    moment = p.moment
+    driven_mask = drive.mask
+    for i in prange(omega.shape[0]):
+        omega[i] = 0.0 if driven_mask[i] else omega[i] + h_spin * moment[i]

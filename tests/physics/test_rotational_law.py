@@ -1,0 +1,196 @@
+"""Physics of the rotational spring law (MODEL.md §3b), stated as tests: the static
+moduli, the wave speeds and the Hugoniot stress of the continuum it is calibrated to;
+momentum, angular momentum and energy through fracture; the stability bound."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from test_physics import V_P, column_profile, front_speed, piston_sim
+
+from lsmshock import observables as obs
+from lsmshock.config import load_config
+from lsmshock.loading import wave_speeds
+from lsmshock.sample import build_sample
+from lsmshock.scenes import free_disc
+from lsmshock.solver import Simulation
+from lsmshock.statics import max_frequency, uniaxial_tension
+
+ROT = "model.law=rotational"
+#: a second material, a soda-lime glass: E 70 GPa, G 28.7 GPa (ν = 0.22), ρ 2500 kg/m³
+GLASS = [
+    "material.youngs_modulus_pa=70e9",
+    "material.shear_modulus_pa=28.7e9",
+    "material.density_kg_m3=2500",
+]
+MATERIALS = {"model material": [], "glass": GLASS}
+
+
+@pytest.mark.parametrize("material", MATERIALS)
+@pytest.mark.parametrize("plane", ["stress", "strain"])
+def test_static_moduli_of_a_dense_strip(plane, material):
+    """Uniaxial tension by reaction forces (statics.uniaxial_tension, the rotational
+    Hessian): E and ν within 1 % of the config's (plane strain: E / (1 − ν²) and
+    ν / (1 − ν)), particles free to turn."""
+    cfg = load_config(
+        None,
+        ["lattice.length_m=60e-6", "lattice.width_m=30e-6", "grains.enabled=false",
+         f"model.plane={plane}", ROT, *MATERIALS[material]],
+    )  # fmt: skip
+    r = uniaxial_tension(build_sample(cfg)[0], cfg, 1e-3)
+    e, nu = cfg.material.youngs_modulus_pa, cfg.poisson_ratio
+    e_exp, nu_exp = (e, nu) if plane == "stress" else (e / (1 - nu**2), nu / (1 - nu))
+    assert r["youngs_modulus_pa"] == pytest.approx(e_exp, rel=0.01)
+    assert r["poisson_ratio"] == pytest.approx(nu_exp, rel=0.01)
+
+
+@pytest.mark.parametrize("material", MATERIALS)
+@pytest.mark.parametrize("plane", ["stress", "strain"])
+def test_longitudinal_wave_speed_and_hugoniot_stress(plane, material):
+    """A 10 m/s piston: the front runs at c_L and carries σ_xx = −ρ c_L v_p, each within
+    1 % (the virial's symmetric part is the stress)."""
+    sim, cfg = piston_sim(plane, ROT, *MATERIALS[material])
+    c_l, _ = wave_speeds(cfg)
+    steps = round(90e-6 / c_l / sim.dt_s)  # the front at 30 % and 60 % of the strip
+    speed, x2 = front_speed(sim, 0, (steps, steps))
+    assert speed == pytest.approx(c_l, rel=0.01)
+    x, sxx = column_profile(sim, sim.stress()[:, 0])
+    plateau = (x > 0.2 * x2) & (x < 0.7 * x2)
+    rho = cfg.material.density_kg_m3
+    assert np.mean(sxx[plateau]) == pytest.approx(-rho * c_l * V_P, rel=0.01)
+
+
+@pytest.mark.parametrize("material", MATERIALS)
+def test_shear_wave_speed(material):
+    """A transverse piston: the shear front runs at c_T = √(G / ρ) within 1 %."""
+    sim, cfg = piston_sim("stress", ROT, *MATERIALS[material])
+    sim.drive.set_velocity([0.0, V_P])
+    _, c_t = wave_speeds(cfg)
+    steps = round(90e-6 / c_t / sim.dt_s)
+    speed, _ = front_speed(sim, 1, (steps, steps))
+    assert speed == pytest.approx(c_t, rel=0.01)
+
+
+def test_the_stability_bound_is_below_the_true_limit():
+    """The Gershgorin bound of the rotational law (network.stable_dt) is below 2 / ω_max,
+    ω_max the largest frequency of a dense periodic patch with its spin modes (mass-
+    weighted Hessian), and not far below it (the bound is what dt_safety scales)."""
+    cfg = load_config(
+        None, ["lattice.length_m=12e-6", "lattice.width_m=12e-6", "grains.enabled=false", ROT]
+    )
+    sim = Simulation(build_sample(cfg)[0], cfg)
+    exact = 2.0 / max_frequency(sim.net)
+    assert 0.5 * exact < sim.dt_bound_s <= exact
+
+
+def shattering_disc(dt_factor: float = 1.0, *sets: str):
+    """A free dense disc (radius 9 µm, ~290 particles) flying apart: an expansion, a spin
+    and random velocities that break most of its bonds within ~50 steps (friction off
+    unless ``sets`` say)."""
+    cfg = load_config(
+        None,
+        ["lattice.length_m=24e-6", "lattice.width_m=22e-6", "grains.enabled=false",
+         "voids.porosity=0", "loading.kind=flyer", ROT, "contact.friction=0", *sets],
+    )  # fmt: skip
+    sample = free_disc(build_sample(cfg)[0], 9e-6)
+    base = Simulation(sample, cfg)
+    sim = Simulation(sample, cfg, dt_s=base.dt_s * dt_factor)
+    x = sim.net.reference_m
+    c = x.mean(axis=0)
+    rng = np.random.default_rng(11)
+    v = 2.0e7 * (x - c) + 1.0e7 * np.stack([-(x - c)[:, 1], (x - c)[:, 0]], axis=1)
+    sim.state.v[:] = v + rng.normal(0, 20.0, v.shape)
+    return sim
+
+
+def ledger(sim) -> dict:
+    o = sim.observed()
+    keep = sim.drive.not_driven
+    return {
+        "p": sim.net.mass_kg * sim.state.v.sum(axis=0),
+        "L": obs.angular_momentum(sim.net, sim.state, keep),
+        "E": o.kinetic_j + o.elastic_j + o.fracture_j + o.dissipated_j,
+        "broken": o.broken[0],
+    }
+
+
+@pytest.mark.parametrize(
+    "friction",
+    [["contact.friction=0"], ["contact.friction=0.3"],
+     ["contact.friction=0.3", 'contact.friction_law="spring"']],
+    ids=["no friction", "capped friction", "spring friction"],
+)  # fmt: skip
+def test_a_shattering_free_disc_conserves_momentum_and_angular_momentum(friction):
+    """1e4 steps of a disc that breaks most of its bonds, with contact and without or
+    with either friction law (whose torques turn the particles): linear momentum to
+    1e-12 of m Σ|v| and angular momentum (orbital + spin about the origin) to 1e-10 of
+    m Σ|x||v|."""
+    sim = shattering_disc(1.0, *friction)
+    start = ledger(sim)
+    x, v = sim.net.reference_m, sim.state.v
+    p_scale = sim.net.mass_kg * np.abs(v).sum()
+    l_scale = sim.net.mass_kg * float(np.sum(np.hypot(*x.T) * np.hypot(*v.T)))
+    sim.advance(10_000)
+    end = ledger(sim)
+    assert end["broken"] > 0.5 * sim.net.n_bonds
+    assert np.abs(end["p"] - start["p"]).max() < 1e-12 * p_scale
+    assert abs(end["L"] - start["L"]) < 1e-10 * l_scale
+    assert np.abs(sim.state.theta).max() > 0.1  # the fragments do turn
+
+
+def test_the_energy_error_is_second_order_in_the_step():
+    """The same shattering disc over the same time at Δt and Δt / 2: the energy ledger
+    (kinetic with spin + elastic + contact + fracture) closes, and its error falls by
+    about 4 (between 2.5 and 6) when the step halves."""
+    errors = []
+    for factor, steps in ((1.0, 2000), (0.5, 4000)):
+        sim = shattering_disc(factor)
+        e0 = ledger(sim)["E"]
+        sim.advance(steps)
+        errors.append(abs(ledger(sim)["E"] - e0) / e0)
+    assert errors[0] < 1e-2
+    assert 2.5 < errors[0] / errors[1] < 6.0, errors
+
+
+def spinning_disc(law: str, omega: float, turn_rad: float) -> tuple[float, float, int]:
+    """A free intact disc (radius 9 µm) set spinning rigidly at ``omega`` (its particles
+    turning with it under the rotational law), stepped until it turned ``turn_rad``:
+    (elastic energy / initial kinetic energy, largest over the run, broken bonds)."""
+    cfg = load_config(
+        None,
+        ["lattice.length_m=24e-6", "lattice.width_m=22e-6", "grains.enabled=false",
+         "voids.porosity=0", "loading.kind=flyer", f"model.law={law}"],
+    )  # fmt: skip
+    sim = Simulation(free_disc(build_sample(cfg)[0], 9e-6), cfg)
+    x = sim.net.reference_m
+    c = x.mean(axis=0)
+    sim.state.v[:] = omega * np.stack([-(x - c)[:, 1], (x - c)[:, 0]], axis=1)
+    if law == "rotational":
+        sim.state.omega[:] = omega
+    ke0 = sim.kinetic_energy()
+    chunks = 20
+    steps = math.ceil(turn_rad / omega / sim.dt_s / chunks)
+    worst = 0.0
+    for _ in range(chunks):
+        sim.advance(steps)
+        worst = max(worst, sim.elastic_energy() / ke0)
+    return worst, sim.broken_counts()[0]
+
+
+@pytest.mark.slow
+def test_a_spinning_disc_keeps_its_shape(capsys):
+    """Objectivity in motion: an intact disc spinning at 8e6 rad/s (edge speed 72 m/s,
+    centrifugal strain ρ ω² R² / E ~ 1e-4) turned by 2.5 rad stores at most 1e-3 of its
+    kinetic energy and breaks nothing; the seed law, which sees the turn as strain (u =
+    (R − I) x, a linear strain of cos θ − 1 ~ −0.9 at the end), is printed beside it."""
+    worst, broken = spinning_disc("rotational", 8e6, 2.5)
+    seed_worst, seed_broken = spinning_disc("seed", 8e6, 2.5)
+    with capsys.disabled():
+        print(
+            f"\n  spinning disc, 2.5 rad: elastic / kinetic at most {worst:.1e} "
+            f"(rotational, {broken} broken), {seed_worst:.2g} (seed, {seed_broken} broken)"
+        )
+    assert broken == 0
+    assert worst < 1e-3
