@@ -87,6 +87,7 @@ class Network:
             ks=self.rot_ks,
             kb=self.rot_kb,
             inertia=self.inertia_kg_m2,
+            work=np.zeros((self.n if self.rotational else 0, 3, 4)),
         )
 
     @property

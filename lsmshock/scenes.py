@@ -57,15 +57,15 @@ GEOMETRIES = {
 PARTICLES_PER_UM2 = 1.155  # at 1 µm spacing: 2 / √3
 
 
-def dense_config(n: float) -> Config:
+def dense_config(n: float, *extra: str) -> Config:
     """A dense single crystal of about ``n`` particles under a 10 m/s piston (2 columns):
-    width 0.4 mm x √(n / 1e6), the benchmarks' elastic scene."""
+    width 0.4 mm x √(n / 1e6), the benchmarks' elastic scene (``extra``: more sets)."""
     width_um = 400 * (n / 1e6) ** 0.5
     total_um = n / (PARTICLES_PER_UM2 * width_um)
     sets = [f"lattice.width_m={width_um * 1e-6:.6e}"]
     sets += [f"lattice.length_m={(total_um - 2) * 1e-6:.6e}", "grains.enabled=false"]
     sets += ["voids.porosity=0.0", "loading.kind=piston", "loading.piston_columns=2"]
-    return load_config(None, [*sets, "loading.velocity_m_s=10"])
+    return load_config(None, [*sets, "loading.velocity_m_s=10", *extra])
 
 
 def break_bonds(intact: np.ndarray, nbr: np.ndarray, fraction: float, seed: int = 0) -> int:

@@ -82,6 +82,7 @@ from lsmshock.loading import wave_speeds
 from lsmshock.network import build_network
 from lsmshock.sample import Sample, build_sample
 from lsmshock.sample.lattice import REGION_SAMPLE
+from lsmshock.schema import ConfigError
 from lsmshock.solver import Simulation
 from lsmshock.springs import TRI_LEFT, cst_stiffness, lame
 from lsmshock.statics import stiffness_matrix
@@ -585,8 +586,23 @@ def checks(rows: list[dict], e_ref: float, g_ref: float) -> list[Check]:
 
 def configs(mode: Mode, overrides: list[str] | None = None) -> list[Config]:
     """The config of every porosity of the mode, in order; raises ConfigError (all of
-    a config's problems at once) before anything is computed."""
-    return [sample_config(mode, p, overrides) for p in sorted(mode.porosities)]
+    a config's problems at once) before anything is computed. The static test is the
+    seed law's (FE triangles across the periodic seam): model.law = "rotational" is
+    refused until it has its own (its moduli are tested in
+    tests/physics/test_rotational_law.py)."""
+    out = [sample_config(mode, p, overrides) for p in sorted(mode.porosities)]
+    if out and out[0].model.law != "seed":
+        raise ConfigError(
+            [
+                (
+                    "model.law",
+                    f'got "{out[0].model.law}"; lsmshock validate measures the seed law '
+                    "only so far (its periodic static test is built from FE triangles)",
+                )
+            ],
+            "--set",
+        )
+    return out
 
 
 def validate(

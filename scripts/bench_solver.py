@@ -25,6 +25,10 @@
 
     python scripts/bench_solver.py [--sizes 1e5 1e6] [--steps 200] [--no-lammps] [--csv F]
     python scripts/bench_solver.py --quick      # 1e4 particles, 50 steps, no LAMMPS
+    python scripts/bench_solver.py --sizes 1e6 --scenes dense --law rotational --no-lammps
+
+``--law rotational`` times the rotational spring law (no kernel split, no LAMMPS);
+``--scenes`` picks the scenes.
 """
 
 from __future__ import annotations
@@ -56,6 +60,7 @@ from bench_lammps import lammps_rate  # noqa: E402
 
 PZT = HERE.parent / "configs" / "pzt_9p3.toml"
 THREADS = (1, 2)
+SCENES = ("dense", "porous", "porous_damaged")
 KERNEL_CALLS = 20
 RECORDS: list[dict] = []
 
@@ -69,10 +74,11 @@ def emit(rec: dict) -> None:
     print(json.dumps(rec), flush=True)
 
 
-def scene_config(scene: str, n: float):
-    """Config of ``scene`` with about ``n`` particles, impactor included."""
+def scene_config(scene: str, n: float, law: str = "seed"):
+    """Config of ``scene`` with about ``n`` particles, impactor included, under the
+    spring law ``law``."""
     if scene == "dense":
-        return dense_config(n)
+        return dense_config(n, f"model.law={law}")
     width_um = 400 * (n / 1e6) ** 0.5
     total_um = n / (PARTICLES_PER_UM2 * width_um)
     sets = [f"lattice.width_m={width_um * 1e-6:.6e}"]
@@ -83,7 +89,7 @@ def scene_config(scene: str, n: float):
     # the scene as it stood for the figures in the README: no trap, free end, dt 0.2 x
     sets += ["loading.trap_length_m=0", 'loading.right_boundary="free"', "run.dt_safety=0.2"]
     sets += ["loading.kind=flyer", "loading.pulse_duration_s=0"]  # the config's is a pulse
-    return load_config(PZT, [*sets, f"loading.velocity_m_s={v}"])
+    return load_config(PZT, [*sets, f"loading.velocity_m_s={v}", f"model.law={law}"])
 
 
 def measure(sample, cfg, threads: int, steps: int, warmup: int, repeat: int):
@@ -224,8 +230,8 @@ def lammps_rounds(sample, cfg, n: float, args) -> None:
 
 
 def run_size(n: float, args, last: bool) -> None:
-    for scene in ("dense", "porous", "porous_damaged"):
-        cfg = scene_config(scene, n)
+    for scene in args.scenes:
+        cfg = scene_config(scene, n, args.law)
         log(f"n ~ {n:.0e}, {scene}: building the sample ...")
         sample, _ = build_sample(cfg)
         warm = args.damage_warmup if scene == "porous_damaged" else args.warmup
@@ -247,12 +253,12 @@ def run_size(n: float, args, last: bool) -> None:
                 f"{len(sim.state.pairs.cand)} candidates"
             )
             emit(rec)
-            if last and scene != "porous":
+            if last and scene != "porous" and args.law == "seed":  # the seed kernels
                 splits.append(kernel_split(sim, scene, t, wall / args.steps))
                 emit(splits[-1])
         if splits:
             emit(bond_bound(sim, scene, args.bw, splits))
-        if scene == "dense" and not args.no_lammps:
+        if scene == "dense" and not args.no_lammps and args.law == "seed":
             lammps_rounds(sample, cfg, n, args)
         del sample
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024**2  # KiB -> GiB
@@ -270,6 +276,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-lammps", action="store_true", help="skip the LAMMPS comparison")
     ap.add_argument("--quick", action="store_true", help="smoke test: 1e4, 50 steps, no LAMMPS")
     ap.add_argument("--csv", type=Path, help="also write every record to this CSV file")
+    ap.add_argument("--law", choices=["seed", "rotational"], default="seed", help="model.law")
+    ap.add_argument(
+        "--scenes", nargs="+", default=list(SCENES), choices=SCENES, help="scenes to time"
+    )
     args = ap.parse_args(argv)
     if args.quick:
         args.sizes, args.steps, args.warmup, args.damage_warmup = [1e4], 50, 10, 100

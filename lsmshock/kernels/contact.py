@@ -269,7 +269,8 @@ def contact_forces(p, b, law, pairs, want_virial):
             en += 0.5 * pe
             fx += px
             fy += py
-            mz += 0.5 * (rx * py - ry * px)
+            if spin:
+                mz += 0.5 * (rx * py - ry * px)
             if want_virial:
                 wxx += rx * px
                 wyy += ry * py
@@ -426,7 +427,8 @@ def _slot_particle(
                 en += 0.5 * pe
                 fx += px
                 fy += py
-                mz += 0.5 * (rx * py - ry * px)
+                if spin:
+                    mz += 0.5 * (rx * py - ry * px)
                 if want_virial:
                     virial[i, 0] += rx * px
                     virial[i, 1] += ry * py

@@ -80,7 +80,8 @@ class SpringLaw(NamedTuple):
     rotational: False for "seed" (the FE blocks of Bonds), True for "rotational"
     (kernels/rotational.py); kn, ks (N/m) its normal and shear stiffness, kb (N m/rad)
     its bending stiffness, inertia (kg m²) a particle's moment of inertia m l² / 8
-    (zeros under the seed law).
+    (zeros under the seed law); work (n, 3, 4) f8 the rotational kernel's scratch, one
+    row per bond (size 0 under the seed law).
     """
 
     rotational: bool
@@ -88,6 +89,7 @@ class SpringLaw(NamedTuple):
     ks: float
     kb: float
     inertia: float
+    work: np.ndarray
 
 
 class ContactLaw(NamedTuple):

@@ -62,8 +62,17 @@ def rotational_forces(p, b, law, dt):
     """Write forces ``p.f`` (n, 2) and moments ``p.moment`` (n,); clear the ``p.intact``
     bits of bonds that break and add the energy they held to ``p.fracture`` (n,).
     ``p``: Particles (theta, moment, fracture of size n; v and omega the drift's, at the
-    half step), ``b``: Bonds (``b.thr2`` = 2 U_s), ``law``: SpringLaw (kn, ks, kb),
-    ``dt`` the step (s).
+    half step), ``b``: Bonds (``b.thr2`` = 2 U_s), ``law``: SpringLaw (kn, ks, kb and the
+    scratch ``work`` (n, 3, 4)), ``dt`` the step (s).
+
+    Two passes, so that each bond's trigonometry is done once: the first, per particle,
+    takes the bonds of its slots 0-2 (each bond is slot k < 3 of exactly one end), decides
+    their breaks and writes (F_i, ½ ks l δs, kb Δθ) into ``work[i, k]`` (for a bond that
+    broke: the other end's share of the energy and NaN); the second gathers, per
+    particle, its own slots from its row and slots 3-5 from the neighbour's (F = −F_i,
+    M = ½ ks l δs − kb Δθ). Bitwise the same as computing every slot at both ends (the
+    operands are the negated ones, module docstring), and no particle is written by two
+    threads.
 
     The energy booked at a break is the bond's at the half step before it, where its
     force stopped acting for velocity Verlet: U + ½ Δt (F·v + M ω) summed over both
@@ -85,13 +94,12 @@ def rotational_forces(p, b, law, dt):
     kn = law.kn
     ks = law.ks
     kb = law.kb
-    for i in prange(u.shape[0]):
-        fx = 0.0
-        fy = 0.0
-        mz = 0.0
+    work = law.work
+    n = u.shape[0]
+    for i in prange(n):  # pass 1: each bond once, at the end whose slot k < 3 holds it
         released = 0.0
         bits = intact[i]
-        for k in range(6):
+        for k in range(3):
             if (bits >> k) & 1:
                 j = nbr[i, k]
                 nx = dirs[k, 0]
@@ -103,19 +111,50 @@ def rotational_forces(p, b, law, dt):
                 t2 = thr2[0, 0] if uniform_thr else thr2[i, k]
                 tearing = kn * dnp * dnp + ks * ds * ds  # 2 U_break
                 c = ks * l * ds / (dist * dist)  # across: ks l δs / |r| s = c (−r_y, r_x)
-                mi = 0.5 * ks * l * ds + kb * dth
+                m_shear = 0.5 * ks * l * ds
+                m_bend = kb * dth
                 if tearing >= t2:
                     bits &= ~np.uint8(1 << k)
                     # lost at the break: all but the compressive normal force (the contact's)
                     a = kn * dnp / dist
-                    power = (a * rx - c * ry) * v[i, 0] + (a * ry + c * rx) * v[i, 1]
-                    released += 0.25 * (tearing + kb * dth * dth)
-                    released += 0.5 * dt * (power + mi * omega[i])
+                    lx = a * rx - c * ry
+                    ly = a * ry + c * rx
+                    half = 0.25 * (tearing + kb * dth * dth)
+                    mine = lx * v[i, 0] + ly * v[i, 1] + (m_shear + m_bend) * omega[i]
+                    theirs = -(lx * v[j, 0] + ly * v[j, 1]) + (m_shear - m_bend) * omega[j]
+                    released += half + 0.5 * dt * mine
+                    work[i, k, 0] = half + 0.5 * dt * theirs
+                    work[i, k, 1] = np.nan  # broke this step
                 else:
                     a = kn * dn / dist  # along r / |r|: kn δn n = a r
-                    fx += a * rx - c * ry
-                    fy += a * ry + c * rx
-                    mz += mi
+                    work[i, k, 0] = a * rx - c * ry
+                    work[i, k, 1] = a * ry + c * rx
+                    work[i, k, 2] = m_shear
+                    work[i, k, 3] = m_bend
+        intact[i] = bits
+        fracture[i] += released
+    for i in prange(n):  # pass 2: gather
+        fx = 0.0
+        fy = 0.0
+        mz = 0.0
+        released = 0.0
+        bits = intact[i]
+        for k in range(6):
+            if (bits >> k) & 1:
+                if k < 3:
+                    fx += work[i, k, 0]
+                    fy += work[i, k, 1]
+                    mz += work[i, k, 2] + work[i, k, 3]
+                else:
+                    j = nbr[i, k]
+                    q = k - 3
+                    if math.isnan(work[j, q, 1]):
+                        bits &= ~np.uint8(1 << k)
+                        released += work[j, q, 0]
+                    else:
+                        fx -= work[j, q, 0]
+                        fy -= work[j, q, 1]
+                        mz += work[j, q, 2] - work[j, q, 3]
         f[i, 0] = fx
         f[i, 1] = fy
         moment[i] = mz

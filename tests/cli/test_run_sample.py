@@ -95,3 +95,42 @@ def test_analysis_reads_the_network_of_the_run(built, tmp_path, monkeypatch):
     monkeypatch.setattr(analysis_pass, "build_network", no_rebuild)
     st = analysis_pass.load_static(out, load_config(out / "config.toml"))
     assert np.array_equal(st.neighbour, read_network(out / "network.h5").neighbour)
+
+
+def test_more_threads_than_this_process_may_use_are_refused_before_any_work(tmp_path):
+    """``--threads`` above the CPUs of the process (lsmshock/threads.py) exits 2 naming
+    the option and the range, and makes no directory."""
+    from lsmshock.threads import max_threads
+
+    out = tmp_path / "run"
+    n = max_threads() + 1
+    r = runner.invoke(app, ["run", SMALL, "--out", str(out), "--threads", str(n), *SHORT])
+    assert r.exit_code == 2 and f"--threads {n}" in r.output and "between 1 and" in r.output
+    assert not out.exists()
+
+
+def test_the_default_thread_count_respects_slurm(monkeypatch):
+    from lsmshock import threads
+
+    monkeypatch.setenv("SLURM_CPUS_PER_TASK", "1")
+    assert threads.available_cpus() == 1
+    monkeypatch.setenv("SLURM_CPUS_PER_TASK", "not a number")
+    assert threads.available_cpus() >= 1
+    monkeypatch.delenv("SLURM_CPUS_PER_TASK")
+    assert threads.default_threads() <= threads.max_threads()
+
+
+def test_importing_lsmshock_makes_openmp_barriers_sleep():
+    """OMP_WAIT_POLICY is PASSIVE after import unless the user chose otherwise
+    (README "Measured": two runs side by side keep about half the machine each)."""
+    import os
+    import subprocess
+    import sys
+
+    code = "import os, lsmshock; print(os.environ['OMP_WAIT_POLICY'])"
+    env = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert out.stdout.strip() == "PASSIVE"
+    env["OMP_WAIT_POLICY"] = "ACTIVE"
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert out.stdout.strip() == "ACTIVE"

@@ -584,6 +584,7 @@ def shadow_energy(sim: Simulation) -> float:
     return sim.kinetic_energy() + sim.elastic_energy() - dt * dt / (8 * m) * float(np.sum(f * f))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("safety", [0.2, 0.9])
 def test_long_elastic_run_has_no_energy_drift(safety):
     """Physics: 1e5 steps of a linear lattice with every mode excited. Velocity Verlet

@@ -204,6 +204,12 @@ def test_validate_bad_input_exits_2(tmp_path):
     (tmp_path / "b" / "x").write_text("")
     r = runner.invoke(app, ["validate", "--quick", "--out", str(tmp_path / "b")])
     assert r.exit_code == 2 and "--overwrite" in r.output
+    rot = ["--set", "model.law=rotational"]  # its static test is not written yet: refused
+    r = runner.invoke(app, ["validate", "--quick", "--out", str(tmp_path / "c"), *rot])
+    assert r.exit_code == 2 and "model.law" in r.output and "seed law only" in r.output
+    assert not (tmp_path / "c").exists()
+    r = runner.invoke(app, ["validate", "--quick", "--out", str(tmp_path / "d"), "--threads", "99"])
+    assert r.exit_code == 2 and "--threads 99" in r.output
 
 
 def test_validation_figure_with_and_without_data():
