@@ -4,10 +4,11 @@ a run shares a machine well.
 Waiting. Numba's parallel loops run on its threading layer, here GNU OpenMP. By default
 libgomp's threads spin at every barrier; a step has two to five parallel regions, so a
 run that loses a core to another job for one time slice stalls every region of the
-step. Measured on configs/small.toml, 2 threads each (docs: scripts/bench_contention.py):
-two runs side by side took 0.09 of the quiet rate each with spinning barriers and about
-0.5 (a fair share) with ``OMP_WAIT_POLICY=PASSIVE``, which costs nothing measurable
-alone. libgomp reads the variable once, when it is loaded (at the first parallel kernel
+step. Measured on configs/small.toml, 2 threads each (scripts/bench_contention.py,
+docs/results/contention.jsonl): two runs side by side kept 0.02-0.22 of the quiet rate
+each (median 0.04) with spinning barriers and 0.49-0.60 (median 0.54, a fair share) with
+``OMP_WAIT_POLICY=PASSIVE``, whose cost alone is within the noise (4.0-4.8 s against
+4.0-4.5 s). libgomp reads the variable once, when it is loaded (at the first parallel kernel
 of the process), so it is set here, on import of the package, unless the user's
 environment already says otherwise.
 

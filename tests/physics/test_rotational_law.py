@@ -194,3 +194,49 @@ def test_a_spinning_disc_keeps_its_shape(capsys):
         )
     assert broken == 0
     assert worst < 1e-3
+
+
+def homogeneous(kind: str, strain: float):
+    """A dense patch under a homogeneous uniaxial strain (u_x = ε x) or simple shear
+    (u_x = γ y, particles turned by the continuum's rotation −γ/2): (mean per-particle
+    stress (xx, yy, xy) of the particles whose bonds all stay inside the patch, the
+    largest deviation from the mean, λ, μ)."""
+    cfg = load_config(
+        None, ["lattice.length_m=30e-6", "lattice.width_m=24e-6", "grains.enabled=false", ROT]
+    )
+    sim = Simulation(build_sample(cfg)[0], cfg)
+    x0 = sim.net.reference_m
+    if kind == "uniaxial":
+        sim.state.u[:, 0] = strain * x0[:, 0]
+    else:
+        sim.state.u[:, 0] = strain * x0[:, 1]
+        sim.state.theta[:] = -0.5 * strain
+    l, w = sim.net.spacing_m, sim.net.width_m
+    inner = (np.abs(x0[:, 1] - w / 2) < w / 2 - 2 * l) & (x0[:, 0] > 4 * l)
+    inner &= x0[:, 0] < x0[:, 0].max() - 4 * l
+    s = sim.stress()[inner]
+    from lsmshock.springs import lame
+
+    lam, mu = lame(cfg.material.youngs_modulus_pa, cfg.material.shear_modulus_pa, "stress")
+    return s.mean(axis=0), np.abs(s - s.mean(axis=0)).max(axis=0), lam, mu
+
+
+@pytest.mark.parametrize("kind", ["uniaxial", "shear"])
+def test_the_stress_is_the_continuums_under_homogeneous_strain(kind, capsys):
+    """The symmetric bond virial (observables.stress) per particle: at a strain of 1e-5,
+    uniaxial σ = ((λ + 2μ) ε, λ ε, 0) and simple shear σ = (0, 0, μ γ), every interior
+    particle within 0.5 % of the continuum (of its largest component). At 2 % strain the
+    law's geometric nonlinearity (|r| − l, the current bond vector in the virial) moves
+    the stress off the linear continuum; printed, not asserted."""
+    for strain in (1e-5, 0.02):
+        mean, spread, lam, mu = homogeneous(kind, strain)
+        if kind == "uniaxial":
+            expected = np.array([(lam + 2 * mu) * strain, lam * strain, 0.0])
+        else:
+            expected = np.array([0.0, 0.0, mu * strain])
+        scale = np.abs(expected).max()
+        worst = (np.abs(mean - expected) + spread).max() / scale
+        with capsys.disabled():
+            print(f"\n  {kind} {strain:g}: per-particle stress off the continuum by {worst:.2e}")
+        if strain < 1e-3:
+            assert worst < 5e-3
