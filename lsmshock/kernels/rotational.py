@@ -48,13 +48,17 @@ def wrap(x):
 
 
 @njit()
-def bond_state(l, nx, ny, rx, ry, theta_i, theta_j):
-    """(|r|, δn, δs, Δθ) of one bond (m, m, m, rad): reference direction (nx, ny),
-    current vector (rx, ry) from i to j."""
+def bond_state(u, theta, dirs, l, i, j, k):
+    """(r_x, r_y, |r|, δn, δs, Δθ) of the bond in slot k of particle i, neighbour j
+    (m, m, m, m, m, rad): r = l n_k + u_j − u_i."""
+    nx = dirs[k, 0]
+    ny = dirs[k, 1]
+    rx = l * nx + (u[j, 0] - u[i, 0])
+    ry = l * ny + (u[j, 1] - u[i, 1])
     dist = math.sqrt(rx * rx + ry * ry)
     alpha = math.atan2(nx * ry - ny * rx, nx * rx + ny * ry)
-    gamma = wrap(alpha - 0.5 * (theta_i + theta_j))
-    return dist, dist - l, l * gamma, theta_j - theta_i
+    gamma = wrap(alpha - 0.5 * (theta[i] + theta[j]))
+    return rx, ry, dist, dist - l, l * gamma, theta[j] - theta[i]
 
 
 @njit(parallel=True)
@@ -102,11 +106,7 @@ def rotational_forces(p, b, law, dt):
         for k in range(3):
             if (bits >> k) & 1:
                 j = nbr[i, k]
-                nx = dirs[k, 0]
-                ny = dirs[k, 1]
-                rx = l * nx + (u[j, 0] - u[i, 0])
-                ry = l * ny + (u[j, 1] - u[i, 1])
-                dist, dn, ds, dth = bond_state(l, nx, ny, rx, ry, theta[i], theta[j])
+                rx, ry, dist, dn, ds, dth = bond_state(u, theta, dirs, l, i, j, k)
                 dnp = max(dn, 0.0)
                 t2 = thr2[0, 0] if uniform_thr else thr2[i, k]
                 tearing = kn * dnp * dnp + ks * ds * ds  # 2 U_break
@@ -180,12 +180,7 @@ def rotational_energy(p, b, law, out):
         bits = intact[i]
         for k in range(6):
             if (bits >> k) & 1:
-                j = nbr[i, k]
-                nx = dirs[k, 0]
-                ny = dirs[k, 1]
-                rx = l * nx + (u[j, 0] - u[i, 0])
-                ry = l * ny + (u[j, 1] - u[i, 1])
-                _, dn, ds, dth = bond_state(l, nx, ny, rx, ry, theta[i], theta[j])
+                _, _, _, dn, ds, dth = bond_state(u, theta, dirs, l, i, nbr[i, k], k)
                 e += 0.25 * (kn * dn * dn + ks * ds * ds + kb * dth * dth)
         out[i] = e
 
@@ -210,12 +205,7 @@ def rotational_virial(p, b, law, out):
         bits = intact[i]
         for k in range(6):
             if (bits >> k) & 1:
-                j = nbr[i, k]
-                nx = dirs[k, 0]
-                ny = dirs[k, 1]
-                rx = l * nx + (u[j, 0] - u[i, 0])
-                ry = l * ny + (u[j, 1] - u[i, 1])
-                dist, dn, ds, _ = bond_state(l, nx, ny, rx, ry, theta[i], theta[j])
+                rx, ry, dist, dn, ds, _ = bond_state(u, theta, dirs, l, i, nbr[i, k], k)
                 a = kn * dn / dist
                 c = ks * l * ds / (dist * dist)
                 fx = a * rx - c * ry
