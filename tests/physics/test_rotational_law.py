@@ -240,3 +240,52 @@ def test_the_stress_is_the_continuums_under_homogeneous_strain(kind, capsys):
             print(f"\n  {kind} {strain:g}: per-particle stress off the continuum by {worst:.2e}")
         if strain < 1e-3:
             assert worst < 5e-3
+
+
+@pytest.mark.parametrize("law,onset_gpa", [("seed", 9.88), ("rotational", 4.94)])
+def test_break_onset_under_uniaxial_compression(law, onset_gpa, capsys):
+    """MODEL.md §4: under uniaxial strain the ±60° bonds take δs = (√3/4) l ε and the
+    compressed normal energy does not count, so the first bonds break at
+    ε_c = (4 / (√3 l)) √(2 U_s / ks), σ_c = (λ + 2μ) ε_c: 9.9 GPa for the seed law and
+    half that, 4.9 GPa, for the rotational law (ks 4x) at G_c = 4 J/m² (U_s = 2e-12 J).
+    Checked with each law's own kernel on a dense periodic lattice compressed
+    homogeneously: no interior bond breaks at 0.99 ε_c, only inclined ones at 1.01 ε_c.
+    This is why one U_s is not one material across the laws."""
+    from lsmshock.kernels.bonds import bond_forces
+    from lsmshock.kernels.rotational import rotational_forces
+    from lsmshock.springs import interior_constants, lame, rotational_constants
+
+    cfg = load_config(
+        None,
+        ["lattice.length_m=20e-6", "lattice.width_m=12e-6", "grains.enabled=false",
+         "voids.porosity=0", f"model.law={law}"],
+    )  # fmt: skip
+    sim = Simulation(build_sample(cfg)[0], cfg)
+    net, m = sim.net, cfg.material
+    l, t = net.spacing_m, net.thickness_m
+    u_s = cfg.fracture.grain_energy_j_m2 * l * t / 2
+    consts = rotational_constants if law == "rotational" else interior_constants
+    ks = consts(m.youngs_modulus_pa, m.shear_modulus_pa, t, "stress")[1]
+    eps_c = 4 / (math.sqrt(3) * l) * math.sqrt(2 * u_s / ks)
+    lam, mu = lame(m.youngs_modulus_pa, m.shear_modulus_pa, "stress")
+    sigma_c = (lam + 2 * mu) * eps_c
+    interior = net.tri_mask == 3  # whole-triangle slots (the seed law's surface differs)
+    broken = {}
+    for factor in (0.99, 1.01):
+        p = sim.state.particles._replace(
+            u=np.stack([-factor * eps_c * net.reference_m[:, 0], np.zeros(net.n)], axis=1),
+            intact=net.intact0.copy(), f=np.zeros((net.n, 2)),
+        )  # fmt: skip
+        if law == "rotational":
+            p = p._replace(moment=np.zeros(net.n), fracture=np.zeros(net.n))
+            rotational_forces(p, net.record, net.spring_law, 0.0)
+        else:
+            bond_forces(p, net.record)
+        lost = ((net.intact0 & ~p.intact)[:, None] >> np.arange(6, dtype=np.uint8)) & 1
+        broken[factor] = lost.astype(bool) & interior
+    with capsys.disabled():
+        print(f"\n  {law}: break onset under uniaxial compression {sigma_c / 1e9:.2f} GPa")
+    assert sigma_c / 1e9 == pytest.approx(onset_gpa, rel=2e-3)
+    assert not broken[0.99].any()
+    _, k = np.nonzero(broken[1.01])
+    assert len(k) > 0 and not np.isin(k, [0, 3]).any()  # the inclined bonds, not the x ones
