@@ -100,7 +100,8 @@ def uniaxial_tension(sample: Sample, cfg: Config, strain: float) -> dict:
     """Static uniaxial-stress test at ``strain`` (ε_xx, tension > 0) of the sample region.
 
     Returns ``youngs_modulus_pa`` (σ over the gauge strain of the middle half),
-    ``poisson_ratio``, ``gauge_strain``, ``stress_pa``, ``reaction_n`` and ``u`` (n, 2).
+    ``poisson_ratio``, ``gauge_strain``, ``stress_pa``, ``reaction_n``, ``u`` (n, 2),
+    ``theta`` (n,) under the rotational law (else None) and the ``network`` solved.
     In plane strain these are the in-plane E / (1 − ν²) and ν / (1 − ν).
     """
     s = without_wrap_bonds(sample)
@@ -139,6 +140,8 @@ def uniaxial_tension(sample: Sample, cfg: Config, strain: float) -> dict:
         "stress_pa": sigma,
         "reaction_n": reaction,
         "u": uu,
+        "theta": u.reshape(-1, d)[:, 2] if d == 3 else None,
+        "network": net,
     }
 
 
