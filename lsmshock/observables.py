@@ -103,12 +103,25 @@ def damage(net: Network, state: State) -> np.ndarray:
     return np.where(start > 0, 1.0 - now / np.maximum(start, 1), 0.0)
 
 
-def bond_forces_at(net: Network, u: np.ndarray, intact: np.ndarray) -> np.ndarray:
-    """Bond forces (n, 2) N at displacements ``u`` (n, 2) m over the ``intact`` bonds,
-    without the fracture check (nothing is changed)."""
+def bond_forces_at(
+    net: Network, u: np.ndarray, intact: np.ndarray, theta: np.ndarray | None = None
+) -> np.ndarray:
+    """Bond forces (n, 2) N at displacements ``u`` (n, 2) m (and rotations ``theta`` (n,)
+    rad under the rotational law, zero when None) over the ``intact`` bonds, without the
+    fracture check (nothing is changed)."""
     b = net.record._replace(thr2=np.full((1, 1), np.inf), uniform_thr=True)
-    p = Particles(u=u, v=u, f=np.zeros_like(u), intact=intact.copy())
-    kb.bond_forces(p, b)
+    p = Particles(u=u, v=np.zeros_like(u), f=np.zeros_like(u), intact=intact.copy())
+    if not net.rotational:
+        kb.bond_forces(p, b)
+        return p.f
+    n = net.n
+    p = p._replace(
+        theta=np.zeros(n) if theta is None else theta,
+        omega=np.zeros(n),
+        moment=np.zeros(n),
+        fracture=np.zeros(n),
+    )
+    kr.rotational_forces(p, b, net.spring_law, 0.0)
     return p.f
 
 

@@ -57,6 +57,19 @@ def pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing):
     return px, py, power, 0.5 * kn * (spacing - r) ** 2
 
 
+@njit()
+def relative_velocity(v, omega, i, j, rx, ry):
+    """w = v_j − v_i, plus ½ (ω_i + ω_j) (r_y, −r_x) under the rotational law (``omega``
+    of size n; size 0: no spin): the relative velocity of the contact points at ± r/2."""
+    wx = v[j, 0] - v[i, 0]
+    wy = v[j, 1] - v[i, 1]
+    if omega.shape[0] > 0:
+        ws = 0.5 * (omega[i] + omega[j])
+        wx += ws * ry
+        wy -= ws * rx
+    return wx, wy
+
+
 TABLE_WIDE = 16  # partners per candidate in build_pairs' first search (more: a second)
 
 
@@ -258,12 +271,7 @@ def contact_forces(p, b, law, pairs, want_virial):
             r2 = rx * rx + ry * ry
             if r2 >= spacing * spacing or r2 == 0.0:
                 continue
-            wx = v[j, 0] - v[i, 0]
-            wy = v[j, 1] - v[i, 1]
-            if spin:
-                ws = 0.5 * (omega[i] + omega[j])
-                wx += ws * ry
-                wy -= ws * rx
+            wx, wy = relative_velocity(v, omega, i, j, rx, ry)
             px, py, pp, pe = pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing)
             pw += 0.5 * pp  # each pair is seen from both ends
             en += 0.5 * pe
@@ -410,12 +418,7 @@ def _slot_particle(
             rx = spacing * dirs[k, 0] + dx
             ry = spacing * dirs[k, 1] + dy
             r2 = rx * rx + ry * ry
-            wx = v[j, 0] - v[i, 0]
-            wy = v[j, 1] - v[i, 1]
-            if spin:
-                ws = 0.5 * (omega[i] + omega[j])
-                wx += ws * ry
-                wy -= ws * rx
+            wx, wy = relative_velocity(v, omega, i, j, rx, ry)
             if r2 < spacing * spacing and r2 > 0.0:
                 if kt > 0.0:
                     px, py, pp, pe = _spring_slider(

@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 from lsmshock.kernels import njit
-from lsmshock.kernels.contact import bin_cells, pair_force
+from lsmshock.kernels.contact import bin_cells, pair_force, relative_velocity
 from lsmshock.kernels.records import CellGrid
 
 FAST_MAX = 256  # fast candidates served here; any beyond (slower) keep a clipped skin
@@ -81,13 +81,8 @@ def _touch(a, c, p, b, law, pairs, want_virial):
     for k in range(6):
         if nbr[i, k] == j:
             return 0.0
-    wx = v[j, 0] - v[i, 0]
-    wy = v[j, 1] - v[i, 1]
     omega = p.omega
-    if omega.shape[0] > 0:  # the rotational law: contact points at ± r/2 (contact.py)
-        ws = 0.5 * (omega[i] + omega[j])
-        wx += ws * ry
-        wy -= ws * rx
+    wx, wy = relative_velocity(v, omega, i, j, rx, ry)
     px, py, pp, pe = pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing)
     f[i, 0] += px
     f[i, 1] += py

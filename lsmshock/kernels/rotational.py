@@ -61,6 +61,15 @@ def bond_state(u, theta, dirs, l, i, j, k):
     return rx, ry, dist, dist - l, l * gamma, theta[j] - theta[i]
 
 
+@njit()
+def bond_force(rx, ry, dist, dn, ds, kn, ks, l):
+    """F_i (N) of a bond with current vector r, normal stretch ``dn`` and shear ``ds``:
+    kn δn n + ks l δs / |r| s = a r + c (−r_y, r_x)."""
+    a = kn * dn / dist
+    c = ks * l * ds / (dist * dist)
+    return a * rx - c * ry, a * ry + c * rx
+
+
 @njit(parallel=True)
 def rotational_forces(p, b, law, dt):
     """Write forces ``p.f`` (n, 2) and moments ``p.moment`` (n,); clear the ``p.intact``
@@ -110,15 +119,12 @@ def rotational_forces(p, b, law, dt):
                 dnp = max(dn, 0.0)
                 t2 = thr2[0, 0] if uniform_thr else thr2[i, k]
                 tearing = kn * dnp * dnp + ks * ds * ds  # 2 U_break
-                c = ks * l * ds / (dist * dist)  # across: ks l δs / |r| s = c (−r_y, r_x)
                 m_shear = 0.5 * ks * l * ds
                 m_bend = kb * dth
                 if tearing >= t2:
                     bits &= ~np.uint8(1 << k)
                     # lost at the break: all but the compressive normal force (the contact's)
-                    a = kn * dnp / dist
-                    lx = a * rx - c * ry
-                    ly = a * ry + c * rx
+                    lx, ly = bond_force(rx, ry, dist, dnp, ds, kn, ks, l)
                     half = 0.25 * (tearing + kb * dth * dth)
                     mine = lx * v[i, 0] + ly * v[i, 1] + (m_shear + m_bend) * omega[i]
                     theirs = -(lx * v[j, 0] + ly * v[j, 1]) + (m_shear - m_bend) * omega[j]
@@ -126,9 +132,9 @@ def rotational_forces(p, b, law, dt):
                     work[i, k, 0] = half + 0.5 * dt * theirs
                     work[i, k, 1] = np.nan  # broke this step
                 else:
-                    a = kn * dn / dist  # along r / |r|: kn δn n = a r
-                    work[i, k, 0] = a * rx - c * ry
-                    work[i, k, 1] = a * ry + c * rx
+                    fx, fy = bond_force(rx, ry, dist, dn, ds, kn, ks, l)
+                    work[i, k, 0] = fx
+                    work[i, k, 1] = fy
                     work[i, k, 2] = m_shear
                     work[i, k, 3] = m_bend
         intact[i] = bits
@@ -206,10 +212,7 @@ def rotational_virial(p, b, law, out):
         for k in range(6):
             if (bits >> k) & 1:
                 rx, ry, dist, dn, ds, _ = bond_state(u, theta, dirs, l, i, nbr[i, k], k)
-                a = kn * dn / dist
-                c = ks * l * ds / (dist * dist)
-                fx = a * rx - c * ry
-                fy = a * ry + c * rx
+                fx, fy = bond_force(rx, ry, dist, dn, ds, kn, ks, l)
                 sxx += rx * fx
                 syy += ry * fy
                 sxy += 0.5 * (rx * fy + ry * fx)

@@ -444,21 +444,6 @@ SEED_XFAIL_ROTATIONAL_PASSES = [
 ]
 
 
-def forces_at(sim: Simulation) -> np.ndarray:
-    """Bond forces at the state, without fracture, under either law."""
-    if not sim.net.rotational:
-        return bond_forces_at(sim.net, sim.state.u, sim.state.intact)
-    from lsmshock.kernels.rotational import rotational_forces
-
-    p = sim.state.particles._replace(
-        f=np.zeros_like(sim.state.u), intact=sim.state.intact.copy(),
-        moment=np.zeros(sim.net.n), fracture=np.zeros(sim.net.n),
-    )  # fmt: skip
-    b = sim.net.record._replace(thr2=np.full((1, 1), np.inf), uniform_thr=True)
-    rotational_forces(p, b, sim.net.spring_law, 0.0)
-    return p.f
-
-
 @pytest.mark.parametrize("law", SEED_XFAIL_ROTATIONAL_PASSES)
 def test_breaking_a_void_rim_bond_leaves_no_net_force(law):
     """Physics (the reproduction of the xfails below, no dynamics): internal forces sum to
@@ -469,7 +454,7 @@ def test_breaking_a_void_rim_bond_leaves_no_net_force(law):
     sim = scene(*GEOMETRIES["one void"], f"model.law={law}")
     net, x0 = sim.net, sim.net.reference_m
     sim.state.u[:, 0] = -1e-3 * x0[:, 0]
-    f = forces_at(sim)
+    f = bond_forces_at(sim.net, sim.state.u, sim.state.intact, sim.state.theta)
     assert np.abs(f.sum(axis=0)).max() < 1e-12 * np.abs(f).max()
     rim = np.hypot(x0[:, 0] - 20e-6, x0[:, 1] - 10e-6) < 6.5e-6
     i, k = (
@@ -478,7 +463,7 @@ def test_breaking_a_void_rim_bond_leaves_no_net_force(law):
     j = int(net.neighbour[i, k])
     sim.state.intact[i] &= np.uint8(~(1 << k) & 0xFF)
     sim.state.intact[j] &= np.uint8(~(1 << ((k + 3) % 6)) & 0xFF)
-    f = forces_at(sim)
+    f = bond_forces_at(sim.net, sim.state.u, sim.state.intact, sim.state.theta)
     assert np.abs(f.sum(axis=0)).max() < 1e-12 * np.abs(f).max()
 
 
