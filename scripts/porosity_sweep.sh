@@ -1,40 +1,20 @@
 #!/usr/bin/env bash
-# The source's porosity series (Yu & He 2017, Fig. 12; MODEL.md §9): one run per
-# porosity of configs/pzt_9p3.toml with --set, then one `lsmshock analyze` over all runs
-# (shielded length, shield ratio and mean damage against porosity in runs/sweep/comparison).
+# The source's porosity series (Yu & He 2017, Fig. 12; docs/model.md §9) through `lsmshock
+# sweep` (docs/sweeps.md): one run per porosity (x seed) of configs/pzt_9p3.toml, in
+# parallel within the CPUs, then the comparison in $OUT/comparison. Running it again
+# skips completed runs and resumes interrupted ones; a failed run does not stop the others.
 #
-#   scripts/porosity_sweep.sh                         # full width (0.4 mm), ~4 x 30 min here
+#   scripts/porosity_sweep.sh                                  # full width, 4 runs
+#   SEEDS="93 1 2" scripts/porosity_sweep.sh --jobs 1 --threads 2
 #   POROSITIES="0.093 0.12" EXTRA="--set lattice.width_m=2e-4" scripts/porosity_sweep.sh
 #
-# A run that is already complete is skipped; an interrupted one is resumed; a failed run
-# does not stop the others (the comparison covers the runs that completed).
-set -uo pipefail
+# Further arguments go to `lsmshock sweep` (the study with seeds is also a sweep file:
+# lsmshock sweep configs/sweeps/porosity.toml --analyze).
+set -euo pipefail
 cd "$(dirname "$0")/.."
-CONFIG=${CONFIG:-configs/pzt_9p3.toml}
-OUT=${OUT:-runs/sweep}
 POROSITIES=${POROSITIES:-"0.005 0.05 0.093 0.12"}
-EXTRA=${EXTRA:-}
-# one 50 um void is 0.3 % of a 1.6 x 0.4 mm sample: the 0.5 % case needs a wider tolerance
-TOLERANCE=${TOLERANCE:-0.004}
-
-done_runs=()
-for p in $POROSITIES; do
-  dir="$OUT/p$p"
-  if [ -f "$dir/run.json" ] && grep -q '"status": "completed"' "$dir/run.json"; then
-    echo "== $dir: already completed"
-  elif [ -f "$dir/checkpoint.npz" ]; then
-    echo "== $dir: resuming"
-    # shellcheck disable=SC2086
-    lsmshock run "$CONFIG" --set voids.porosity="$p" --set voids.tolerance="$TOLERANCE" \
-      $EXTRA --out "$dir" --resume || { echo "== $dir: failed ($?)"; continue; }
-  else
-    echo "== $dir: porosity $p"
-    # shellcheck disable=SC2086
-    lsmshock run "$CONFIG" --set voids.porosity="$p" --set voids.tolerance="$TOLERANCE" \
-      $EXTRA --out "$dir" --overwrite || { echo "== $dir: failed ($?)"; continue; }
-  fi
-  done_runs+=("$dir")
-done
-if [ ${#done_runs[@]} -gt 0 ]; then
-  lsmshock analyze "${done_runs[@]}" --reuse --out "$OUT/comparison"
-fi
+args=(--grid "voids.porosity=${POROSITIES// /,}" --set "voids.tolerance=${TOLERANCE:-0.004}")
+if [ -n "${SEEDS:-}" ]; then args+=(--grid "seed=${SEEDS// /,}"); fi
+# shellcheck disable=SC2086
+exec lsmshock sweep "${CONFIG:-configs/pzt_9p3.toml}" "${args[@]}" --out "${OUT:-runs/sweep}" \
+  --analyze ${EXTRA:-} "$@"
