@@ -26,7 +26,9 @@ app = typer.Typer(
         "  lsmshock analyze runs/small\n\n"
         "  lsmshock build-sample configs/small.toml --out runs/small-sample\n\n"
         "  lsmshock config show configs/pzt_9p3.toml --set voids.porosity=0.12\n\n"
-        "  lsmshock config reference"
+        "  lsmshock config reference\n\n"
+        "Read next: README.md (the tour), docs/user-guide.md (every option and output), "
+        "docs/model.md (the physics)."
     ),
     no_args_is_help=True,
     add_completion=False,
@@ -48,7 +50,23 @@ SetOption = Annotated[
         help="Override a config key, e.g. --set voids.porosity=0.05 (TOML value; repeatable).",
     ),
 ]
-ConfigArg = Annotated[Path, typer.Argument(help="TOML config file.", show_default=False)]
+AnalysisSetOption = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--set",
+        metavar="KEY=VALUE",
+        help="Override an analysis.* key, e.g. --set analysis.segment_m=5e-5 (TOML value; "
+        "repeatable; the run's other keys are fixed).",
+    ),
+]
+ConfigsArg = Annotated[
+    list[Path],
+    typer.Argument(
+        help="TOML config, then any overlays (e.g. configs/presets/quick.toml), merged key by "
+        "key left to right; --set goes on top.",
+        show_default=False,
+    ),
+]
 
 
 def _version(value: bool) -> None:
@@ -73,12 +91,12 @@ def _err(msg: str) -> None:
     typer.echo(msg, err=True)
 
 
-def _load(config: Path | None, sets: list[str] | None):
+def _load(configs: list[Path] | None, sets: list[str] | None):
     from lsmshock.config import load_config
     from lsmshock.schema import ConfigError
 
     try:
-        return load_config(config, sets or [])
+        return load_config(configs or None, sets or [])
     except ConfigError as exc:
         _err(str(exc))
         raise typer.Exit(EXIT_BAD_INPUT) from None
@@ -86,7 +104,7 @@ def _load(config: Path | None, sets: list[str] | None):
 
 @app.command("build-sample")
 def build_sample_cmd(
-    config: ConfigArg,
+    configs: ConfigsArg,
     out: Annotated[
         Path | None, typer.Option(help="Output directory [default: runs/<config name>-sample].")
     ] = None,
@@ -101,13 +119,16 @@ def build_sample_cmd(
     Writes sample.h5, sample.json, sample.png and the resolved config.toml.
 
     Example: lsmshock build-sample configs/pzt_9p3.toml --set voids.porosity=0.05
+
+    Read next: docs/user-guide.md, "The sample"; docs/model.md §2.
     """
-    cfg = _load(config, set_)
+    cfg = _load(configs, set_)
+    from lsmshock.config import made_from
     from lsmshock.io.outdir import OutputExists, prepare_dir
     from lsmshock.sample import PorosityUnreachable
     from lsmshock.workflows.sample_dir import write_sample_dir
 
-    target = out if out is not None else Path("runs") / f"{config.stem}-sample"
+    target = out if out is not None else Path("runs") / f"{configs[0].stem}-sample"
     try:
         target = prepare_dir(target, overwrite)
     except OutputExists as exc:
@@ -119,7 +140,9 @@ def build_sample_cmd(
         _err(f"[{time.perf_counter() - t0:6.1f} s] {msg}")
 
     try:
-        sample, notes = write_sample_dir(cfg, target, plot=plot, progress=progress)
+        sample, notes = write_sample_dir(
+            cfg, target, plot=plot, progress=progress, sources=made_from(configs, set_)
+        )
     except PorosityUnreachable as exc:
         _err(f"config error: voids.porosity: {exc}")
         raise typer.Exit(EXIT_BAD_INPUT) from None
@@ -134,7 +157,7 @@ def build_sample_cmd(
 
 @app.command("run")
 def run_cmd(
-    config: ConfigArg,
+    configs: ConfigsArg,
     out: Annotated[
         Path | None, typer.Option(help="Run directory [default: runs/<config name>].")
     ] = None,
@@ -162,13 +185,18 @@ def run_cmd(
     series.csv, run.json, log.txt and checkpoint.npz. Exit codes: 0 completed, 2 bad
     input, 3 blow-up, 130 interrupted (continue with --resume).
 
-    Example: lsmshock run configs/small.toml --set run.duration_s=20e-9
+    Examples: lsmshock run configs/small.toml --set run.duration_s=20e-9
+
+    lsmshock run configs/pzt_9p3.toml configs/presets/quick.toml (the quick look)
+
+    Read next: docs/user-guide.md, "The run directory"; docs/tradeoff.md (presets).
     """
-    cfg = _load(config, set_)
+    cfg = _load(configs, set_)
     _check_threads(threads)
     if overwrite and resume:
         _err("error: --overwrite and --resume exclude each other")
         raise typer.Exit(EXIT_BAD_INPUT)
+    from lsmshock.config import made_from
     from lsmshock.io.outdir import OutputExists, prepare_dir
     from lsmshock.sample import PorosityUnreachable
     from lsmshock.schema import ConfigError
@@ -176,7 +204,8 @@ def run_cmd(
     from lsmshock.workflows.run import ResumeMismatch, run_directory
     from lsmshock.workflows.sample_dir import check_sample, copy_sample, write_sample_dir
 
-    target = out if out is not None else Path("runs") / config.stem
+    target = out if out is not None else Path("runs") / configs[0].stem
+    sources = made_from(configs, set_)
     t0 = time.perf_counter()
 
     def say(msg: str) -> None:
@@ -188,15 +217,16 @@ def run_cmd(
                 check_sample(sample, cfg)
             target = prepare_dir(target, overwrite)
             if sample is None:
-                write_sample_dir(cfg, target, progress=say)
+                write_sample_dir(cfg, target, progress=say, sources=sources)
             else:
                 copy_sample(sample, target)
         elif not target.is_dir():
             raise ResumeMismatch(f"{target} does not exist")
         bar = _ProgressBar()
         result = run_directory(
-            cfg, target, resume=resume, threads=threads, say=say, progress=bar.update
-        )
+            cfg, target, resume=resume, threads=threads, say=say, progress=bar.update,
+            sources=sources,
+        )  # fmt: skip
         bar.close()
     except (OutputExists, ResumeMismatch, TimeStepTooLarge) as exc:
         _err(f"error: {exc}")
@@ -251,7 +281,7 @@ class _ProgressBar:
         bar = "#" * int(30 * frac) + "-" * (30 - int(30 * frac))
         line = (
             f"[{bar}] {p['step']:,}/{p['total']:,} steps  {p['time_s'] * 1e9:8.2f} ns  "
-            f"ETA {eta:6.0f} s  broken {self.broken:,}"
+            f"ETA {eta:6.0f} s  broken bonds (all regions) {self.broken:,}"
         )
         sys.stderr.write(("\r" + line) if self.tty else line + "\n")
         sys.stderr.flush()
@@ -266,12 +296,22 @@ def analyze_cmd(
     run_dirs: Annotated[
         list[Path], typer.Argument(help="Run directories of lsmshock run.", show_default=False)
     ],
-    set_: SetOption = None,
+    set_: AnalysisSetOption = None,
     out: Annotated[
         Path | None,
         typer.Option(help="Where the comparison of several runs goes [default: runs/comparison]."),
     ] = None,
     figures: Annotated[bool, typer.Option(help="Draw the figures.")] = True,
+    movie: Annotated[
+        bool | None,
+        typer.Option(
+            "--movie/--no-movie",
+            help="Write figures/shock.mp4 (figures/shock.gif without ffmpeg): the damage map "
+            "over the y-averaged stress and velocity, one movie frame per stored frame "
+            "[default: on with the figures for runs of 10 frames or more].",
+            show_default=False,
+        ),
+    ] = None,
     reuse: Annotated[
         bool,
         typer.Option(help="Skip a run whose analysis/summary.json is newer than its frames.h5."),
@@ -284,6 +324,8 @@ def analyze_cmd(
     be set (the [analysis] section of the reference).
 
     Example: lsmshock analyze runs/pzt_9p3 --set analysis.segment_m=5e-5
+
+    Read next: docs/user-guide.md, "Analysing runs" (every column); docs/model.md §8.
     """
     from lsmshock.io.run_dir import NotARunDir
     from lsmshock.schema import ConfigError
@@ -299,7 +341,7 @@ def analyze_cmd(
         for path in run_dirs:
             summary = summary_if_fresh(path, set_ or []) if reuse else None
             if summary is None:
-                summary = analyze_run(path, set_ or [], figures=figures, say=say)
+                summary = analyze_run(path, set_ or [], figures=figures, movie=movie, say=say)
             else:
                 say(f"{path}: analysis is up to date (--reuse)")
             summaries.append((path, summary))
@@ -331,6 +373,14 @@ def _summary_line(path: Path, s: dict) -> str:
 
 @app.command("validate")
 def validate_cmd(
+    configs: Annotated[
+        list[Path] | None,
+        typer.Argument(
+            help="Config files (a base and overlays) whose material and model to validate "
+            "[default: the defaults]; the sizes, porosities and loading are the validation's.",
+            show_default=False,
+        ),
+    ] = None,
     quick: Annotated[
         bool,
         typer.Option(
@@ -366,16 +416,18 @@ def validate_cmd(
     are the validation's). Exit codes: 0 every check holds, 1 a check fails, 2 bad input.
 
     Example: lsmshock validate --quick --out runs/validate-quick
+
+    Read next: docs/reproduction.md (the measured table); docs/model.md §9.
     """
     from lsmshock.io.outdir import OutputExists, prepare_dir
     from lsmshock.sample import PorosityUnreachable
     from lsmshock.schema import ConfigError
-    from lsmshock.validation import configs
+    from lsmshock.validation import configs as sample_configs
     from lsmshock.workflows.validate import mode_of, run_validation, table_text
 
     _check_threads(threads)
     try:
-        configs(mode_of(quick), set_ or [])
+        sample_configs(mode_of(quick, configs or ()), set_ or [])
         target = prepare_dir(out if out is not None else Path("runs") / "validate", overwrite)
     except ConfigError as exc:
         _err(str(exc))
@@ -390,8 +442,9 @@ def validate_cmd(
 
     try:
         result = run_validation(
-            target, quick=quick, overrides=set_ or [], threads=threads, plot=plot, say=say
-        )
+            target, quick=quick, overrides=set_ or [], threads=threads, plot=plot, say=say,
+            files=configs or (),
+        )  # fmt: skip
     except PorosityUnreachable as exc:
         _err(f"config error: voids.porosity: {exc}")
         raise typer.Exit(EXIT_BAD_INPUT) from None
@@ -406,6 +459,8 @@ def config_reference_cmd() -> None:
     """Print every config key with its type, unit, default and allowed range (Markdown).
 
     Example: lsmshock config reference > keys.md
+
+    Read next: docs/config-reference.md (the same table).
     """
     from lsmshock.config import config_reference
 
@@ -414,18 +469,31 @@ def config_reference_cmd() -> None:
 
 @config_app.command("show")
 def config_show_cmd(
-    config: Annotated[
-        Path | None, typer.Argument(help="TOML config; omit for the defaults.", show_default=False)
+    configs: Annotated[
+        list[Path] | None,
+        typer.Argument(
+            help="TOML config, then any overlays, merged left to right; omit for the defaults.",
+            show_default=False,
+        ),
     ] = None,
     set_: SetOption = None,
 ) -> None:
-    """Validate a config and print it resolved (defaults filled, overrides applied).
+    """Validate a config and print it resolved (defaults filled, overlays merged,
+    overrides applied), headed by what made it.
 
-    Example: lsmshock config show configs/small.toml --set grains.enabled=false
+    Example: lsmshock config show configs/pzt_9p3.toml configs/presets/quick.toml
+
+    Read next: docs/user-guide.md, "Overlays and presets".
     """
-    from lsmshock.config import config_to_toml
+    from lsmshock.config import config_to_toml, made_from
 
-    typer.echo(config_to_toml(_load(config, set_)), nl=False)
+    cfg = _load(configs, set_)
+    typer.echo(config_to_toml(cfg, made_from(configs, set_) or None), nl=False)
+
+
+from lsmshock.cli_sweep import register as _register_sweep  # noqa: E402
+
+_register_sweep(app)  # sweep, sweep-point, sweep-analyze (lsmshock/cli_sweep.py)
 
 
 def main() -> None:

@@ -2,7 +2,7 @@
 
 Load with :func:`load_config` (file + ``--set`` overrides), which returns a frozen
 :class:`Config` or raises :class:`~lsmshock.schema.ConfigError` listing every problem by
-dotted key. Physics behind the ranges and cross-field checks: ``shared/MODEL.md``
+dotted key. Physics behind the ranges and cross-field checks: ``docs/model.md``
 §2 (sample), §3 (admissible Poisson ratio), §4 (thresholds).
 """
 
@@ -131,9 +131,9 @@ class Model:
     plane: Literal["stress", "strain"] = key("stress", "2-D elasticity: plane stress or strain")
     law: Literal["seed", "rotational"] = key(
         "seed",
-        "spring law: seed (the source's FE-mapped linear springs, MODEL.md §3a) or "
+        "spring law: seed (the source's FE-mapped linear springs, docs/model.md §3a) or "
         "rotational (co-rotational bonds between particles that turn: objective, "
-        "conserves momentum, angular momentum and energy through fracture, MODEL.md §3b)",
+        "conserves momentum, angular momentum and energy through fracture, docs/model.md §3b)",
     )
     bending_ratio: float = key(
         1 / 12,
@@ -141,6 +141,16 @@ class Model:
         "beam-consistent value; it does not enter E or nu)",
         ge=0,
         le=10,
+    )
+    break_shear_weight: float = key(
+        0.25,
+        "rotational law: weight w of the shear term in the break criterion "
+        "1/2 kn <dn>+^2 + w 1/2 ks ds^2 >= U_s. 1/4 (= ks_seed / ks) makes one U_s one "
+        "material under both laws: the same Griffith load in tension and the same "
+        "uniaxial-compression break onset (docs/rotational-law.md); 1 is the bond's "
+        "whole shear energy",
+        gt=0,
+        le=1,
     )
 
 
@@ -171,7 +181,7 @@ class Loading:
     pressure_pa: float = key(
         0.0,
         "compressive stress on the piston columns (kind = pressure): elastic response "
-        "u_p = p / (rho c_L); 5.41e9 is a same-material flyer at 300 m/s (MODEL.md §6)",
+        "u_p = p / (rho c_L); 5.41e9 is a same-material flyer at 300 m/s (docs/model.md §6)",
         unit="Pa",
         ge=0,
         le=1e12,
@@ -182,7 +192,7 @@ class Loading:
     pulse_duration_s: float = key(
         0.0,
         "time the piston is driven (kind = piston or pressure); after it the piston "
-        "columns move freely and the face unloads: a square pulse (MODEL.md §6; v_f / 2 "
+        "columns move freely and the face unloads: a square pulse (docs/model.md §6; v_f / 2 "
         "for 2 d_f / c_L is a same-material flyer's pulse). 0: driven for the whole run",
         unit="s",
         ge=0,
@@ -252,7 +262,8 @@ class Run:
     )
     dt_safety: float = key(
         0.2,
-        "dt as a fraction of the bound sqrt(2 m / sum_j |k_ij|) (MODEL.md §7)",
+        "dt as a fraction of the stability bound (seed law: sqrt(2 m / sum_j |k_ij|); "
+        "rotational: 2 / sqrt(lambda) with the spin modes; docs/model.md §7)",
         gt=0,
         le=1,
     )
@@ -288,17 +299,17 @@ class Config:
     schema_version: int = key(SCHEMA_VERSION, "config schema version", ge=1, le=SCHEMA_VERSION)
     name: str = key("", "a label for the run")
     seed: int = key(0, "random seed of the microstructure (grains, voids)", ge=0)
-    lattice: Lattice = section(Lattice, "the triangular lattice (MODEL.md §2)")
-    grains: Grains = section(Grains, "Voronoi grains (MODEL.md §2)")
-    voids: Voids = section(Voids, "round voids (MODEL.md §2)")
-    material: Material = section(Material, "elastic constants (MODEL.md §3, §9)")
-    fracture: Fracture = section(Fracture, "bond thresholds (MODEL.md §2, §4)")
-    model: Model = section(Model, "elasticity model of the springs (MODEL.md §3)")
-    loading: Loading = section(Loading, "piston, flyer, momentum trap (MODEL.md §2, §6)")
-    contact: Contact = section(Contact, "contact of unbonded particles (MODEL.md §5)")
-    run: Run = section(Run, "time integration (MODEL.md §7)")
-    output: Output = section(Output, "what the run directory records (MODEL.md §8)")
-    analysis: Analysis = section(Analysis, "what `lsmshock analyze` measures (MODEL.md §8)")
+    lattice: Lattice = section(Lattice, "the triangular lattice (docs/model.md §2)")
+    grains: Grains = section(Grains, "Voronoi grains (docs/model.md §2)")
+    voids: Voids = section(Voids, "round voids (docs/model.md §2)")
+    material: Material = section(Material, "elastic constants (docs/model.md §3, §9)")
+    fracture: Fracture = section(Fracture, "bond thresholds (docs/model.md §2, §4)")
+    model: Model = section(Model, "elasticity model of the springs (docs/model.md §3)")
+    loading: Loading = section(Loading, "piston, flyer, momentum trap (docs/model.md §2, §6)")
+    contact: Contact = section(Contact, "contact of unbonded particles (docs/model.md §5)")
+    run: Run = section(Run, "time integration (docs/model.md §7)")
+    output: Output = section(Output, "what the run directory records (docs/model.md §8)")
+    analysis: Analysis = section(Analysis, "what `lsmshock analyze` measures (docs/model.md §8)")
 
     @property
     def thickness_m(self) -> float:
@@ -311,7 +322,7 @@ class Config:
 
 
 def poisson_limit(plane: str) -> float:
-    """Largest Poisson ratio a triangular spring lattice admits (ks >= 0, MODEL.md §3)."""
+    """Largest Poisson ratio a triangular spring lattice admits (ks >= 0, docs/model.md §3)."""
     return 1 / 3 if plane == "stress" else 1 / 4
 
 
@@ -466,23 +477,70 @@ def _check_voids(cfg: Config) -> list[tuple[str, str]]:
     return problems
 
 
-def load_config(path: str | Path | None, overrides: list[str] | None = None) -> Config:
-    """Read a TOML config (or the defaults, ``path=None``), apply ``--set`` overrides,
-    validate everything and return the frozen Config. Raises ConfigError."""
-    source = str(path) if path is not None else "<defaults>"
-    text = ""
-    if path is not None:
-        p = Path(path)
-        if not p.is_file():
-            raise ConfigError([("", f"config file not found: {p}")], source)
-        text = p.read_text(encoding="utf-8")
-    return config_from_text(text, source, overrides)
+ConfigFiles = str | Path | list[str | Path] | tuple[str | Path, ...] | None
+
+
+def load_config(paths: ConfigFiles, overrides: list[str] | None = None) -> Config:
+    """Read a TOML config (or the defaults, ``paths=None``), or several merged key by key
+    left to right (a base config, then overlays such as configs/presets/quick.toml: a
+    later file's value replaces an earlier one's, tables merge, arrays are replaced
+    whole), apply ``--set`` overrides on top, validate everything and return the frozen
+    Config. Raises ConfigError: a problem of one file's own keys (unknown key, bad type
+    or range) names that file; a problem of the merged config names them all."""
+    files = _as_files(paths)
+    if not files:
+        return config_from_text("", "<defaults>", overrides)
+    merged: dict = {}
+    for f in files:
+        data = parse_toml_text(_read(f), str(f))
+        problems: list[tuple[str, str]] = []
+        if len(files) > 1:  # this file's own keys, alone (one file: all problems at once)
+            build(Config, data, problems=problems)
+        if problems:
+            raise ConfigError(problems, str(f))
+        merged = merge_tables(merged, data)
+    return config_from_data(merged, " + ".join(str(f) for f in files), overrides)
+
+
+def _as_files(paths: ConfigFiles) -> list[Path]:
+    if paths is None:
+        return []
+    if isinstance(paths, str | Path):
+        return [Path(paths)]
+    return [Path(p) for p in paths]
+
+
+def _read(path: Path) -> str:
+    if not path.is_file():
+        raise ConfigError([("", f"config file not found: {path}")], str(path))
+    return path.read_text(encoding="utf-8")
+
+
+def merge_tables(base: dict, overlay: dict) -> dict:
+    """``base`` with ``overlay`` merged in key by key: tables recursively, anything else
+    (values, arrays such as ``voids.void``) replaced by the overlay's."""
+    out = dict(base)
+    for k, v in overlay.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = merge_tables(out[k], v)
+        else:
+            out[k] = v
+    return out
+
+
+def made_from(paths: ConfigFiles, overrides: list[str] | None = None) -> list[str]:
+    """What made a resolved config, in order: the files, then each ``--set``."""
+    return [str(f) for f in _as_files(paths)] + [f"--set {o}" for o in overrides or []]
 
 
 def config_from_text(text: str, source: str, overrides: list[str] | None = None) -> Config:
     """``load_config`` of TOML text (``source`` names it in errors), e.g. the config a
     sample.h5 stores."""
-    data = parse_toml_text(text, source)
+    return config_from_data(parse_toml_text(text, source), source, overrides)
+
+
+def config_from_data(data: dict, source: str, overrides: list[str] | None = None) -> Config:
+    """``load_config`` of parsed TOML data."""
     try:
         data = apply_overrides(data, overrides or [])
     except ConfigError as exc:
@@ -498,9 +556,14 @@ def config_from_text(text: str, source: str, overrides: list[str] | None = None)
     return cfg
 
 
-def config_to_toml(cfg: Config) -> str:
-    """The resolved config as TOML text (defaults filled in, overrides applied)."""
-    return tomli_w.dumps(to_dict(cfg))
+def config_to_toml(cfg: Config, sources: list[str] | None = None) -> str:
+    """The resolved config as TOML text (defaults filled in, overrides applied), headed
+    by comments naming what made it (``made_from``) when ``sources`` is given."""
+    head = ""
+    if sources:
+        head = "# resolved by lsmshock from, in order:\n"
+        head += "".join(f"#   {s}\n" for s in sources) + "\n"
+    return head + tomli_w.dumps(to_dict(cfg))
 
 
 def config_reference() -> str:

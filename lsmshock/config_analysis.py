@@ -1,4 +1,4 @@
-"""The ``[analysis]`` section: what ``lsmshock analyze`` measures and how (MODEL.md §8).
+"""The ``[analysis]`` section: what ``lsmshock analyze`` measures and how (docs/model.md §8).
 
 Kept apart from config.py because it is read from a run directory's resolved config, with
 ``--set analysis.*`` applied at analysis time; a run ignores it.
@@ -14,7 +14,10 @@ from lsmshock.schema import key
 @dataclass(frozen=True)
 class Analysis:
     profile_bin_m: float = key(
-        2e-6, "x-bin width of the y-averaged wave profiles (MODEL.md §8: 2-5 l)", unit="m", gt=0
+        2e-6,
+        "x-bin width of the y-averaged wave profiles (docs/model.md §8: 2-5 l)",
+        unit="m",
+        gt=0,
     )
     profile_times_s: tuple[float, ...] = key(
         (130e-9, 240e-9, 350e-9),

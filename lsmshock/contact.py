@@ -1,6 +1,6 @@
 """Contact of unbonded particles, the solver's side: the law's numbers and the pair-list
 policy (who is a candidate, how wide each skin is, which fragments are searched each
-step). The kernels are kernels/contact.py and kernels/fast_contact.py; MODEL.md §5.
+step). The kernels are kernels/contact.py and kernels/fast_contact.py; docs/model.md §5.
 """
 
 from __future__ import annotations
@@ -72,9 +72,10 @@ def with_outputs(cand, offsets, partners, fast, grid, ref, half_skin2) -> PairLi
 @dataclass(frozen=True)
 class PairPolicy:
     """How the pair list is built: skins within [skin_min_m, skin_max_m], each candidate's
-    wanted skin 2 |v| T with T = ``skin_time_s`` (twice the steps between broken-bond
-    checks); the fastest (skin past skin_max_m, at most ``fast_contact.FAST_MAX``) are
-    searched each step instead (kernels/fast_contact.py)."""
+    wanted skin |v| T with T = ``skin_time_s`` (twice the time between broken-bond
+    checks, so the skin is 2 |v| x that interval); the fastest (skin past skin_max_m, at
+    most ``fast_contact.FAST_MAX``) are searched each step instead
+    (kernels/fast_contact.py)."""
 
     skin_min_m: float
     skin_max_m: float
@@ -97,7 +98,7 @@ class PairPolicy:
         xy, speed = kc.candidate_state(net.reference_m, p.u, p.v, cand)
         if not np.isfinite(xy).all():  # blown up: the health check reports it
             cand, xy, speed = cand[:0], xy[:0], speed[:0]
-        # per-candidate skin s = 2 |v| T (T the rebuild interval while bonds break), within
+        # per-candidate skin s = |v| skin_time_s = 2 |v| x the rebuild interval, within
         # [contact.skin, contact.fast_skin] l: a fast fragment gets a wider list instead of
         # forcing a rebuild every few steps (kernels/contact.py: build_pairs). The fastest,
         # whose skin would pass fast_skin, stay out of the list: their contacts are

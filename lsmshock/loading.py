@@ -1,6 +1,6 @@
 """Loading and boundaries of a scene: piston, flyer, momentum trap, absorbing right end.
 
-- Piston (MODEL.md §6): the piston columns are driven at (v_p, 0); behind an elastic
+- Piston (docs/model.md §6): the piston columns are driven at (v_p, 0); behind an elastic
   front σ_xx = ρ c_L v_p. With ``loading.piston_direction = "y"`` they are driven at
   (0, v_p) instead: a transverse piston, whose shear front runs along x at c_T.
 - Pressure: the piston columns move as one plate along x (mass M, the columns' mass),

@@ -47,12 +47,13 @@ class Network:
     spacing_m: float
     area_m2: float  # particle area A = (sqrt 3 / 2) l^2
     thickness_m: float
-    contact_kn: float  # the contact stiffness: the law's interior kn (MODEL.md §5)
+    contact_kn: float  # the contact stiffness: the law's interior kn (docs/model.md §5)
     n_dropped_bonds: int
     law: str = "seed"  # the spring law, model.law
     rot_kn: float = 0.0  # rotational law: kn (N/m), ks (N/m), kb (N m/rad), I (kg m^2)
     rot_ks: float = 0.0
     rot_kb: float = 0.0
+    rot_ks_break: float = 0.0  # the break criterion's shear stiffness w ks (N/m)
     inertia_kg_m2: float = 0.0
 
     @property
@@ -86,6 +87,7 @@ class Network:
             kn=self.rot_kn,
             ks=self.rot_ks,
             kb=self.rot_kb,
+            ks_break=self.rot_ks_break,
             inertia=self.inertia_kg_m2,
             work=np.zeros((self.n if self.rotational else 0, 3, 4)),
         )
@@ -110,7 +112,7 @@ class Network:
         return per_slot.sum(axis=1)
 
     def stable_dt(self) -> float:
-        """Conservative bound Δt ≤ min_i √(2 m / Σ_j ‖k_ij‖) (MODEL.md §7), with the
+        """Conservative bound Δt ≤ min_i √(2 m / Σ_j ‖k_ij‖) (docs/model.md §7), with the
         contact stiffness on the missing slots (a surface particle may be pressed).
         Under the rotational law, 2 / √λ with λ the Gershgorin bound of the
         mass-weighted stiffness over translations and rotations (``rotational_rows``)."""
@@ -120,6 +122,13 @@ class Network:
             return float(2.0 / math.sqrt(lam))
         k = self.stiffness_sum() + missing * self.contact_kn
         return float(math.sqrt(2 * self.mass_kg / k.max()))
+
+    @property
+    def bound_formula(self) -> str:
+        """How :meth:`stable_dt` bounds the step, in words (for messages)."""
+        if self.rotational:
+            return "2 / sqrt(lambda), lambda the Gershgorin bound with the spin modes"
+        return "sqrt(2 m / sum_j |k_ij|)"
 
     def rotational_rows(self, missing: np.ndarray) -> np.ndarray:
         """Gershgorin row sums (n, 3) (1/s²) of the rotational law's stiffness at the
@@ -210,6 +219,7 @@ def build_network(sample: Sample, cfg: Config) -> Network:
         rot_kn=rot_kn,
         rot_ks=rot_ks,
         rot_kb=cfg.model.bending_ratio * rot_ks * l * l if rot else 0.0,
+        rot_ks_break=cfg.model.break_shear_weight * rot_ks if rot else 0.0,
         # a disk of radius l / 2 (touching its neighbours at the bond midpoints): m r² / 2
         inertia_kg_m2=mass * l * l / 8 if rot else 0.0,
     )

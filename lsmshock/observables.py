@@ -1,5 +1,5 @@
 """What a run reports, as functions of its State: energies, momentum, damage, stress
-(MODEL.md §8), the series.csv row (one list of columns, ``SERIES``) and the health
+(docs/model.md §8), the series.csv row (one list of columns, ``SERIES``) and the health
 check between chunks. None of them changes the state.
 """
 
@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from lsmshock.config import Run
+from lsmshock.element_stress import element_correction, seed_lame
 from lsmshock.kernels import bonds as kb
 from lsmshock.kernels import contact as kc
 from lsmshock.kernels import integrate as ki
@@ -75,17 +76,41 @@ def momentum_x(net: Network, state: State, not_driven: np.ndarray) -> float:
     return net.mass_kg * float(ki.velocity_sums(state.v, not_driven)[1])
 
 
-def elastic_energy(net: Network, state: State) -> float:
+def elastic_energy(net: Network, state: State, stepper=None) -> float:
     """The bonds' energy: ½ uᵀ K u = −½ Σ u·f_bond under the seed law (exact while K is
-    symmetric, MODEL.md §3a), Σ U under the rotational law (kernels/rotational.py); plus the
-    contact energy ½ kn (l − r)² of the last step (pair list and broken bonds), J."""
+    symmetric, docs/model.md §3a), Σ U under the rotational law (kernels/rotational.py);
+    plus the contact energy ½ kn (l − r)²: the broken bonds' of the last step, and the pair
+    list's, recomputed at the current positions when ``stepper`` is given (a list rebuilt
+    after the last force pass holds no energy yet: reading it would drop the contacts'
+    energy from that row), else the last contact pass's (J)."""
     per = np.empty(net.n)
     if net.rotational:
         kr.rotational_energy(state.particles, net.record, net.spring_law, per)
     else:
         kb.bond_energy(state.particles, net.record, per)
-    contact = float(state.pairs.energy.sum()) if state.pairs is not None else 0.0
+    if state.pairs is None:
+        contact = 0.0
+    elif stepper is not None:
+        contact = float(_fresh_pair_pass(state, stepper, want_virial=False).energy.sum())
+    else:
+        contact = float(state.pairs.energy.sum())
     return float(np.sum(per)) + contact + float(state.slot_energy.sum())
+
+
+def _fresh_pair_pass(state: State, stepper, want_virial: bool):
+    """The pair list's contact pass at the current state into copies of its outputs
+    (power, energy, virial); the state is not touched. Returns those copies' PairList."""
+    pairs = state.pairs
+    c = len(pairs.cand)
+    scratch = dataclasses.replace(
+        state,
+        pairs=pairs._replace(power=np.zeros(c), energy=np.zeros(c), virial=np.zeros((c, 3))),
+    )
+    if c:
+        stepper.contact_forces(
+            scratch, np.zeros_like(state.u), want_virial, np.zeros_like(state.moment)
+        )
+    return scratch.pairs
 
 
 def broken_counts(net: Network, state: State, bond_class: np.ndarray) -> tuple[int, int]:
@@ -97,7 +122,7 @@ def broken_counts(net: Network, state: State, bond_class: np.ndarray) -> tuple[i
 
 
 def damage(net: Network, state: State) -> np.ndarray:
-    """Broken bonds / bonds at the start, per particle (0 where it had none), MODEL.md §4."""
+    """Broken bonds / bonds at the start, per particle (0 where it had none), docs/model.md §4."""
     start = _popcount8[net.intact0].astype(np.float64)
     now = _popcount8[state.intact]
     return np.where(start > 0, 1.0 - now / np.maximum(start, 1), 0.0)
@@ -150,25 +175,21 @@ def slot_forces(net: Network, state: State) -> np.ndarray:
 
 
 def stress(sim: Simulation) -> np.ndarray:
-    """Virial stress (xx, yy, xy) per particle, tension positive (Pa), MODEL.md §8:
-    σ_i = (1 / (2 A t)) Σ_j r_ij ⊗ f_ij over bonds and contacts. The contact pass runs
-    on copies of the state's outputs."""
+    """Stress (xx, yy, xy) per particle, tension positive (Pa), docs/model.md §8a: the
+    virial σ_i = (1 / (2 A t)) Σ_j r_ij ⊗ f_ij over bonds and contacts (the rotational
+    law's symmetric bond virial); under the seed law the intact triangles contribute
+    their FE element stress instead of their bonds' virial (element_stress.py), which
+    the bond virial is not. The contact pass runs on copies of the state's outputs."""
     net, state, stepper = sim.net, sim.state, sim.stepper
     w = np.zeros((net.n, 3))
     if net.rotational:
         kr.rotational_virial(state.particles, net.record, net.spring_law, w)
     else:
         kb.bond_virial(state.particles, net.record, w)
+        w += element_correction(net, state.u, state.intact, seed_lame(sim.cfg))
     pairs = state.pairs
     if pairs is not None and len(pairs.cand):
-        c = len(pairs.cand)
-        scratch = dataclasses.replace(
-            state,
-            pairs=pairs._replace(power=np.zeros(c), energy=np.zeros(c), virial=np.zeros((c, 3))),
-        )
-        scratch_moment = np.zeros_like(state.moment)
-        stepper.contact_forces(scratch, np.zeros_like(state.u), True, scratch_moment)
-        w[pairs.cand] += scratch.pairs.virial
+        w[pairs.cand] += _fresh_pair_pass(state, stepper, want_virial=True).virial
     slots = state.slots._replace(power=state.slot_power.copy(), energy=state.slot_energy.copy())
     p = state.particles._replace(f=np.zeros_like(state.u), moment=np.zeros_like(state.moment))
     kc.slot_contacts(p, net.record, stepper.law, slots, w, True, stepper.dt_s, False)
@@ -210,7 +231,7 @@ class Observed:
 
     @cached_property
     def elastic_j(self) -> float:
-        return elastic_energy(self.sim.net, self.sim.state)
+        return elastic_energy(self.sim.net, self.sim.state, self.sim.stepper)
 
     @cached_property
     def broken(self) -> tuple[int, int]:

@@ -87,7 +87,7 @@ class Simulation:
         return obs.kinetic_energy(self.net, self.state, self.drive.not_driven)
 
     def elastic_energy(self) -> float:
-        return obs.elastic_energy(self.net, self.state)
+        return obs.elastic_energy(self.net, self.state, self.stepper)
 
     def momentum_x(self) -> float:
         return obs.momentum_x(self.net, self.state, self.drive.not_driven)

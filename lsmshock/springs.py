@@ -8,7 +8,7 @@ the sum over its (one or two) triangles. The force on i is then
     f_i = Σ_j S_ij (u_j − u_i),   S_ij = −K_ij   (N/m),
 
 which equals ``−K u`` of the FE model exactly, free surfaces and void rims included
-(MODEL.md §3a). For an interior bond S is diagonal in the bond frame with
+(docs/model.md §3a). For an interior bond S is diagonal in the bond frame with
 
     kn = t (3λ + 5μ) / (2√3),   ks = t (μ − λ) / (2√3).
 
@@ -38,7 +38,7 @@ def lame(youngs: float, shear: float, plane: str) -> tuple[float, float]:
 
 
 def interior_constants(youngs: float, shear: float, thickness: float, plane: str):
-    """Closed forms (kn, ks) of an interior bond, MODEL.md §3a (N/m)."""
+    """Closed forms (kn, ks) of an interior bond, docs/model.md §3a (N/m)."""
     lam, mu = lame(youngs, shear, plane)
     return (
         thickness * (3 * lam + 5 * mu) / (2 * math.sqrt(3)),
@@ -47,7 +47,7 @@ def interior_constants(youngs: float, shear: float, thickness: float, plane: str
 
 
 def rotational_constants(youngs: float, shear: float, thickness: float, plane: str):
-    """(kn, ks) of the rotational law (N/m), MODEL.md §3b: the energy-equivalent
+    """(kn, ks) of the rotational law (N/m), docs/model.md §3b: the energy-equivalent
     constants of a co-rotational bond, kn = 2t(λ+μ)/√3, ks = 2t(μ−λ)/√3 (equal to
     kn_seed − ks_seed and 4 ks_seed). Derivation: under a homogeneous strain ε with the
     particles turning with the continuum, a bond along n takes δn = l n·ε·n and

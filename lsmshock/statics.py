@@ -13,10 +13,10 @@ from the reaction F on the right column and the strain of the middle half, W the
 of the FE mesh (first to last row) under the seed law, and N rows x √3 l / 2 under the
 rotational law (each particle stands for the area √3 l² / 2, as in its mass and its
 stress; the free surfaces' bonds keep the bulk constants, so the first and last rows
-are whole rows). Note that the per-particle virial stress of the seed
-network is not the FE stress: under uniaxial strain its σ_yy is (λ + μ)/2 ε instead of
-λ ε, because the FE nodal forces split into bond forces non-uniquely (the surface blocks
-carry part of the bulk response through their antisymmetric parts).
+are whole rows). The seed network's bond virial is not the FE stress (under uniaxial
+strain its σ_yy is (λ + μ)/2 ε instead of λ ε: a triangle's nodal forces split into bond
+forces non-uniquely); observables.stress uses the element stress instead
+(element_stress.py).
 """
 
 from __future__ import annotations
@@ -58,11 +58,11 @@ def stiffness_matrix(net: Network, intact: np.ndarray | None = None) -> sp.csr_m
     )
 
 
-def _rotational_stiffness(net: Network, i, j, k) -> sp.csr_matrix:
-    """The rotational law's Hessian at the reference state (kernels/rotational.py): per
-    bond kn g_n g_nᵀ + ks g_s g_sᵀ + kb g_b g_bᵀ over (u_i, θ_i, u_j, θ_j), g_n = (−n, 0,
-    n, 0), g_s = (−s, −l/2, s, −l/2), g_b = (0, −1, 0, 1); each slot adds its own
-    particle's three rows (the bond's other slot adds the other end's)."""
+def bond_hessians(net: Network, i: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """The rotational law's Hessian at the reference state (kernels/rotational.py) of the
+    bonds in slots ``k`` of particles ``i``, (m, 6, 6) over (u_i, θ_i, u_j, θ_j):
+    kn g_n g_nᵀ + ks g_s g_sᵀ + kb g_b g_bᵀ, g_n = (−n, 0, n, 0), g_s = (−s, −l/2, s,
+    −l/2), g_b = (0, −1, 0, 1) (N/m, N/rad, N m/rad)."""
     l, law = net.spacing_m, net.spring_law
     nv = net.directions[k]  # (m, 2)
     sv = np.stack([-nv[:, 1], nv[:, 0]], axis=1)
@@ -71,11 +71,18 @@ def _rotational_stiffness(net: Network, i, j, k) -> sp.csr_matrix:
     g_n = np.column_stack([-nv, zero, nv, zero])
     g_s = np.column_stack([-sv, half, sv, half])
     g_b = np.column_stack([zero, zero, -np.ones(m), zero, zero, np.ones(m)])
-    h = (
+    return (
         law.kn * g_n[:, :, None] * g_n[:, None, :]
         + law.ks * g_s[:, :, None] * g_s[:, None, :]
         + law.kb * g_b[:, :, None] * g_b[:, None, :]
-    )  # (m, 6, 6)
+    )
+
+
+def _rotational_stiffness(net: Network, i, j, k) -> sp.csr_matrix:
+    """K of the rotational law from :func:`bond_hessians`: each slot adds its own
+    particle's three rows (the bond's other slot adds the other end's)."""
+    h = bond_hessians(net, i, k)
+    m = len(i)
     idx = np.column_stack([3 * i, 3 * i + 1, 3 * i + 2, 3 * j, 3 * j + 1, 3 * j + 2])
     rows = np.repeat(idx[:, :3], 6, axis=1)  # row a of self, for each of 6 columns
     cols = np.tile(idx, (1, 3))
@@ -151,7 +158,7 @@ def max_frequency(
     """ω_max (rad/s): √(largest eigenvalue of K / m) over the free degrees of freedom
     (``free_dofs`` (dn,) bool; all when None), K of the ``intact`` slots (the symmetric
     part: the surface blocks' antisymmetric parts cancel in the assembly). The explicit
-    scheme is stable for Δt < 2 / ω_max (MODEL.md §7)."""
+    scheme is stable for Δt < 2 / ω_max (docs/model.md §7)."""
     K = stiffness_matrix(net, intact)
     if net.rotational:  # mass-weighted: θ rows and columns over √I, the rest over √m
         w = np.tile([1.0, 1.0, np.sqrt(net.mass_kg / net.inertia_kg_m2)], net.n)

@@ -29,14 +29,14 @@ class TimeStepTooLarge(ValueError):
 
 
 def time_step(net: Network, cfg: Config) -> float:
-    """Δt (s): run.dt_s, or run.dt_safety x the stability bound (MODEL.md §7); refused
+    """Δt (s): run.dt_s, or run.dt_safety x the stability bound (docs/model.md §7); refused
     past the bound, or past the friction cap's time (kernels/contact.py)."""
     bound = net.stable_dt()
     if cfg.run.dt_s is not None:
         if cfg.run.dt_s > bound:
             raise TimeStepTooLarge(
                 f"run.dt_s = {cfg.run.dt_s:g} s exceeds the stability bound "
-                f"{bound:.4g} s of this network (sqrt(2 m / sum_j |k_ij|)); "
+                f"{bound:.4g} s of this network ({net.bound_formula}); "
                 f"use run.dt_s <= {bound:.4g} or leave it unset"
             )
         dt = cfg.run.dt_s

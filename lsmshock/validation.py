@@ -1,5 +1,5 @@
 """The elastic validation of the source (Yu & He 2017, §2.3): E(η) and G(η) of dense and
-porous samples, and Walsh's relation between them (MODEL.md §9).
+porous samples, and Walsh's relation between them (docs/model.md §9).
 
 For each porosity η a sample with random round voids is built (grains off: they change
 only the bond thresholds, not the springs), cleared of particles that carry no load
@@ -58,7 +58,7 @@ only the bond thresholds, not the springs), cleared of particles that carry no l
    removed site, so its FE area is that of a disk about l/2 wider (the triangle-area
    porosity is 1.33 η for 6 µm voids, 1.04 η for 50 µm ones), and the voids interact.
 
-Checks (MODEL.md §9; none is loosened here): dense E within 1 % of the reference (250
+Checks (docs/model.md §9; none is loosened here): dense E within 1 % of the reference (250
 GPa) in tension and compression, dense G within 1 % (104 GPa), E and G falling with
 porosity, G_W within 5 % of G from c_T at every porosity, and no bond broken (the tests
 are elastic).
@@ -70,28 +70,26 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
-from scipy.sparse.csgraph import connected_components
 
 from lsmshock.config import Config, load_config
 from lsmshock.loading import wave_speeds
-from lsmshock.network import build_network
+from lsmshock.periodic_static import (  # noqa: F401 (re-exported: the validation's API)
+    load_bearing,
+    periodic_uniaxial_stress,
+    triangles,
+)
 from lsmshock.sample import Sample, build_sample
 from lsmshock.sample.lattice import REGION_SAMPLE
-from lsmshock.schema import ConfigError
 from lsmshock.solver import Simulation
-from lsmshock.springs import TRI_LEFT, cst_stiffness, lame
-from lsmshock.statics import stiffness_matrix
 
-#: the source's values for the dense sample (Yu & He 2017 §2.3; MODEL.md §9)
+#: the source's values for the dense sample (Yu & He 2017 §2.3; docs/model.md §9)
 SOURCE_DENSE_YOUNGS_PA = 251e9
 SOURCE_DENSE_SHEAR_PA = 105e9
 
-#: tolerances of the checks (MODEL.md §9 and the issue); fractions
+#: tolerances of the checks (docs/model.md §9 and the issue); fractions
 TOL_DENSE = 0.01
 TOL_WALSH = 0.05
 
@@ -103,7 +101,8 @@ PROBE_TRAVEL = 4.0
 @dataclass(frozen=True)
 class Mode:
     """Sizes of one validation: sample length x width, void diameter, porosities, and
-    the loading of the two tests."""
+    the loading of the two tests; ``files`` the config files (a base and overlays) whose
+    material and model keys it validates (none: the defaults)."""
 
     name: str
     length_m: float
@@ -115,6 +114,7 @@ class Mode:
     segment: tuple[float, float] = (0.1, 0.9)  # the stretch both tests measure, x L
     rise_voids: float = 5.0  # the piston's velocity rises over this many void diameters
     dt_safety: float = 0.5  # x the stability bound (43 ps; the true limit is ~120 ps)
+    files: tuple[str, ...] = ()
 
     def overrides(self) -> list[str]:
         return [
@@ -132,7 +132,7 @@ QUICK = Mode("quick", 240e-6, 60e-6, 6e-6, (0.0, 0.05, 0.10))
 
 
 def sample_config(mode: Mode, porosity: float, overrides: list[str] | None = None) -> Config:
-    """The config of one sample: the mode's sizes, then the user's overrides, then what
+    """The config of one sample: the mode's files and sizes, then the user's overrides, then what
     the validation fixes (porosity, a transverse piston at v_p, one crystal).
     Raises ConfigError."""
     fixed = [
@@ -144,88 +144,7 @@ def sample_config(mode: Mode, porosity: float, overrides: list[str] | None = Non
         'loading.right_boundary="free"',
         "loading.trap_length_m=0.0",
     ]
-    return load_config(None, [*mode.overrides(), *(overrides or []), *fixed])
-
-
-def triangles(net) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The FE triangles of a network: ``corners`` (m, 3) sorted particle ids, once each,
-    and the pairs of triangles that share a bond (``left``, ``right`` indices into
-    ``corners``). A slot's left triangle is (i, n_k, n_k+1), its right one
-    (i, n_k−1, n_k) (springs.py)."""
-    nbr, tri = net.neighbour.astype(np.int64), net.tri_mask
-    i = np.arange(len(nbr))
-    faces, pairs = [], []
-    for k in range(6):
-        a, b, c = nbr[:, k], nbr[:, (k + 1) % 6], nbr[:, (k - 1) % 6]
-        has = (tri[:, k] & TRI_LEFT) > 0
-        faces.append(np.sort(np.column_stack([i[has], a[has], b[has]]), axis=1))
-        both = tri[:, k] == 3
-        pairs.append(
-            (
-                np.sort(np.column_stack([i[both], a[both], b[both]]), axis=1),
-                np.sort(np.column_stack([i[both], c[both], a[both]]), axis=1),
-            )
-        )
-    corners = np.unique(np.concatenate(faces), axis=0)
-    if len(corners) == 0:
-        return corners, np.zeros(0, np.int64), np.zeros(0, np.int64)
-    span = int(corners.max()) + 1
-    if span**3 >= 2**63:
-        raise ValueError(f"{span} particles: too many for the int64 code of a triangle")
-
-    def index(q: np.ndarray) -> np.ndarray:
-        code = (corners[:, 0] * span + corners[:, 1]) * span + corners[:, 2]
-        return np.searchsorted(code, (q[:, 0] * span + q[:, 1]) * span + q[:, 2])
-
-    left = np.concatenate([index(lt) for lt, _ in pairs])
-    right = np.concatenate([index(rt) for _, rt in pairs])
-    return corners, left, right
-
-
-def load_bearing(sample: Sample, cfg: Config) -> tuple[Sample, int]:
-    """The sample without the particles that carry no load.
-
-    A thin ligament between two voids may hold particles that belong to no FE triangle
-    (their bonds have no stiffness), or groups of triangles joined to the rest by a
-    single corner (a hinge); the static stiffness matrix is then singular, and in the
-    wave test such particles only rattle. Kept: the corners of the largest group of
-    triangles joined edge to edge (periodic in y, as both tests see the sample).
-    Removed particles count as porosity. Returns the sample (porosity recomputed on the
-    lattice) and the count removed.
-    """
-    corners, left, right = triangles(build_network(sample, cfg))
-    if len(corners) == 0:
-        raise ValueError("the sample holds no FE triangle: nothing carries load")
-    m = len(corners)
-    graph = sp.coo_matrix((np.ones(len(left)), (left, right)), shape=(m, m))
-    _, label = connected_components(graph, directed=False)
-    keep = np.zeros(sample.n_particles, bool)
-    keep[corners[label == np.argmax(np.bincount(label))].ravel()] = True
-    removed = int(sample.n_particles - keep.sum())
-    if removed == 0:
-        return sample, 0
-    return _subset(sample, keep), removed
-
-
-def _subset(sample: Sample, keep: np.ndarray) -> Sample:
-    """The sample restricted to the particles ``keep`` (bonds between kept ones)."""
-    new_id = np.cumsum(keep) - 1
-    b = sample.bonds
-    ok = keep[b[:, 0]] & keep[b[:, 1]]
-    n_sites = sample.n_rows * round(sample.length_m / sample.spacing_m)
-    n_left = int(np.sum(keep & (sample.region == REGION_SAMPLE)))
-    return replace(
-        sample,
-        position_m=sample.position_m[keep],
-        region=sample.region[keep],
-        lattice_row=sample.lattice_row[keep],
-        lattice_col=sample.lattice_col[keep],
-        grain_id=None if sample.grain_id is None else sample.grain_id[keep],
-        bonds=new_id[b[ok]].astype(np.int32),
-        bond_class=sample.bond_class[ok],
-        bond_threshold_j=sample.bond_threshold_j[ok],
-        porosity=1.0 - n_left / n_sites,
-    )
+    return load_config(list(mode.files) or None, [*mode.overrides(), *(overrides or []), *fixed])
 
 
 def in_plane_reference(cfg: Config) -> tuple[float, float]:
@@ -285,77 +204,6 @@ def segment_porosity(sample: Sample, x1: float, x2: float) -> float:
     x = sample.position_m[:, 0]
     present = np.count_nonzero((sample.region == REGION_SAMPLE) & (x >= x1) & (x <= x2))
     return 1.0 - present / sites
-
-
-def periodic_uniaxial_stress(sample: Sample, cfg: Config, strains: tuple[float, ...]) -> list[dict]:
-    """Static uniaxial stress at each of ``strains`` (ε_xx) of a sample kept periodic in y.
-
-    The end columns are gripped (u_x = 0 and ε L, free in y) as in
-    ``statics.uniaxial_tension``, but the top and bottom are not cut free: the sample
-    stays the periodic strip that the shear-wave test runs on, with a lateral strain
-    e = ε_yy of the period (u(x, y + W) = u(x, y) + (0, e W)) found from σ̄_yy = 0.
-    Cutting the wrap bonds instead turns the voids that straddle or graze the seam into
-    edge notches and thin edge ligaments, which soften the free strip (a sample-size
-    effect of order d / W that the periodic strip does not have).
-
-    With K the periodic stiffness (``statics.stiffness_matrix``, wrap bonds included)
-    and the triangles across the seam taken with their top corners as images at y − W,
-    displaced by u − (0, e W), the energy is Π = ½ uᵀKu − e gᵀu + ½ k_ee e², g and k_ee
-    assembled from those triangles' FE stiffness (springs.cst_stiffness). Solved:
-    ∂Π/∂u_free = 0 and ∂Π/∂e = 0 (zero net lateral force), one sparse LU factorisation
-    for all strains. Returns per strain ``u`` (n, 2), ``stress_pa`` (reaction / (W t),
-    W the period), ``lateral_strain`` (e) and ``reaction_n``.
-    """
-    net = build_network(sample, cfg)
-    K = stiffness_matrix(net).tocsr()
-    n2 = 2 * net.n
-    corners, _, _ = triangles(net)
-    row = sample.lattice_row[corners]
-    across = np.any(row == 0, axis=1) & np.any(row == sample.n_rows - 1, axis=1)
-    lam, mu = lame(cfg.material.youngs_modulus_pa, cfg.material.shear_modulus_pa, cfg.model.plane)
-    g = np.zeros(n2)
-    k_ee = 0.0
-    for tri in corners[across]:
-        top = sample.lattice_row[tri] == sample.n_rows - 1
-        xy = sample.position_m[tri].copy()
-        xy[top, 1] -= sample.width_m
-        ke = cst_stiffness(xy, lam, mu, sample.thickness_m)
-        jump = np.zeros(6)
-        jump[2 * np.flatnonzero(top) + 1] = -sample.width_m
-        kj = ke @ jump
-        dofs = (2 * tri[:, None] + np.arange(2)).ravel()
-        g[dofs] -= kj
-        k_ee += float(jump @ kj)
-    col = sample.lattice_col
-    left, right = np.flatnonzero(col == col.min()), np.flatnonzero(col == col.max())
-    x = sample.position_m[:, 0]
-    length = x[right].mean() - x[left].mean()
-    fixed = np.concatenate([2 * left, 2 * right, [2 * left[0] + 1]])  # + one y against sliding
-    free = np.setdiff1d(np.arange(n2), fixed)
-    # bordered system [[K_ff, −g_f], [−g_fᵀ, k_ee]] [u_f; e] = [−K_fp u_p; g_pᵀ u_p]
-    gf = sp.csc_matrix(-g[free][:, None])
-    a = sp.bmat([[K[free][:, free], gf], [gf.T, sp.csc_matrix([[k_ee]])]]).tocsc()
-    lu = spla.splu(a, permc_spec="MMD_AT_PLUS_A")  # symmetric: half the fill of COLAMD
-    k_fp = K[free][:, fixed]
-    out = []
-    for strain in strains:
-        u_fixed = np.zeros(len(fixed))
-        u_fixed[len(left) : len(left) + len(right)] = strain * length
-        sol = lu.solve(np.concatenate([-(k_fp @ u_fixed), [g[fixed] @ u_fixed]]))
-        u = np.zeros(n2)
-        u[fixed], u[free] = u_fixed, sol[:-1]
-        e = float(sol[-1])
-        f = -(K @ u) + g * e  # force of the network on each dof
-        reaction = -float(f[2 * right].sum())
-        out.append(
-            {
-                "u": u.reshape(-1, 2),
-                "stress_pa": reaction / (sample.width_m * sample.thickness_m),
-                "lateral_strain": e,
-                "reaction_n": reaction,
-            }
-        )
-    return out
 
 
 def static_youngs(sample: Sample, cfg: Config, mode: Mode) -> dict:
@@ -537,7 +385,7 @@ def measure(
 
 
 def checks(rows: list[dict], e_ref: float, g_ref: float) -> list[Check]:
-    """The checks of MODEL.md §9 on the rows (sorted by porosity)."""
+    """The checks of docs/model.md §9 on the rows (sorted by porosity)."""
     out = []
     dense = [r for r in rows if r["target_porosity"] == 0]
     if dense:
@@ -586,23 +434,9 @@ def checks(rows: list[dict], e_ref: float, g_ref: float) -> list[Check]:
 
 def configs(mode: Mode, overrides: list[str] | None = None) -> list[Config]:
     """The config of every porosity of the mode, in order; raises ConfigError (all of
-    a config's problems at once) before anything is computed. The static test is the
-    seed law's (FE triangles across the periodic seam): model.law = "rotational" is
-    refused until it has its own (its moduli are tested in
-    tests/physics/test_rotational_law.py)."""
-    out = [sample_config(mode, p, overrides) for p in sorted(mode.porosities)]
-    if out and out[0].model.law != "seed":
-        raise ConfigError(
-            [
-                (
-                    "model.law",
-                    f'got "{out[0].model.law}"; lsmshock validate measures the seed law '
-                    "only so far (its periodic static test is built from FE triangles)",
-                )
-            ],
-            "--set",
-        )
-    return out
+    a config's problems at once) before anything is computed. Both spring laws
+    (periodic_static.py)."""
+    return [sample_config(mode, p, overrides) for p in sorted(mode.porosities)]
 
 
 def validate(

@@ -1,6 +1,6 @@
-"""Regenerate the config reference in README.md from the schema (tests check it).
+"""Regenerate docs/config-reference.md from the schema (tests check it).
 
-python scripts/update_readme.py
+python scripts/update_config_reference.py
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ BEGIN, END = "<!-- config-reference:begin -->\n", "<!-- config-reference:end -->
 
 
 def main() -> None:
-    path = Path(__file__).resolve().parents[1] / "README.md"
+    path = Path(__file__).resolve().parents[1] / "docs" / "config-reference.md"
     text = path.read_text()
     head, rest = text.split(BEGIN, 1)
     _, tail = rest.split(END, 1)

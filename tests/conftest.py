@@ -29,3 +29,20 @@ def through_checkpoint(sim, path):
 
     save_checkpoint(path, sim.state, {}, with_stick=sim.stepper.law.kt > 0)
     return load_checkpoint(path)[0]
+
+
+def run_rows(cfg, out):
+    """``cfg`` run through ``run_directory`` into the new directory ``out`` (no plots,
+    1 thread): (RunResult, series.csv rows as floats)."""
+    import csv
+
+    from lsmshock.io.outdir import prepare_dir
+    from lsmshock.workflows.run import run_directory
+    from lsmshock.workflows.sample_dir import write_sample_dir
+
+    prepare_dir(out, overwrite=False)
+    write_sample_dir(cfg, out, plot=False)
+    result = run_directory(cfg, out, resume=False, threads=1)
+    with (out / "series.csv").open() as fh:
+        rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(fh)]
+    return result, rows

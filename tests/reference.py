@@ -237,19 +237,20 @@ def run_steps_ref(nsteps, dt, net, law, u, v, f, intact, drive):
     return u, v, f, intact, ledger
 
 
-def rotational_ref(x0, u, theta, bonds, kn, ks, kb, spacing, width, thr=None):
-    """The rotational law bond by bond (MODEL.md §3b), a plain loop over the bond list
+def rotational_ref(x0, u, theta, bonds, kn, ks, kb, spacing, width, thr=None, ks_break=None):
+    """The rotational law bond by bond (docs/model.md §3b), a plain loop over the bond list
     ``bonds`` (b, 2) i < j: chord angle from the absolute atan2 of the current vector
     (folded periodically in y) minus the reference angle, then wrapped. Returns
     (forces (n, 2), moments (n,), energy, broken (b,) bool, released energy): with
-    ``thr`` (b,) thresholds U_s, bonds with ½ kn ⟨δn⟩₊² + ½ ks δs² ≥ U_s break first and
-    carry nothing; ``released`` is the U they held but its compressive normal part
-    (which the contact of the broken pair takes over)."""
+    ``thr`` (b,) thresholds U_s, bonds with ½ kn ⟨δn⟩₊² + ½ ks_break δs² ≥ U_s break first
+    and carry nothing (``ks_break`` = w ks, default ks); ``released`` is the U they held
+    but its compressive normal part (which the contact of the broken pair takes over)."""
     n = len(u)
     f = np.zeros((n, 2))
     m = np.zeros(n)
     energy = released = 0.0
     broken = np.zeros(len(bonds), bool)
+    ks_break = ks if ks_break is None else ks_break
     for b, (i, j) in enumerate(bonds):
         r0 = x0[j] - x0[i]
         r0[1] -= width * round(r0[1] / width)
@@ -260,7 +261,7 @@ def rotational_ref(x0, u, theta, bonds, kn, ks, kb, spacing, width, thr=None):
         gamma = math.remainder(alpha - 0.5 * (theta[i] + theta[j]), 2 * math.pi)
         dn, ds, dth = dist - spacing, spacing * gamma, theta[j] - theta[i]
         u_bond = 0.5 * (kn * dn * dn + ks * ds * ds + kb * dth * dth)
-        if thr is not None and 0.5 * (kn * max(dn, 0.0) ** 2 + ks * ds * ds) >= thr[b]:
+        if thr is not None and 0.5 * (kn * max(dn, 0.0) ** 2 + ks_break * ds * ds) >= thr[b]:
             broken[b] = True
             released += u_bond - 0.5 * kn * min(dn, 0.0) ** 2  # compression: to the contact
             continue

@@ -1,4 +1,4 @@
-"""Damage maps, crack types and fragments (MODEL.md §4 damage / crack type, §8 observables).
+"""Damage maps, crack types and fragments (docs/model.md §4 damage / crack type, §8 observables).
 
 - Damage of a particle D_i = broken bonds / bonds at the start, in [0, 1] (written by the
   run). Maps: the mean of D_i per x-segment of the *initial* position (Lagrangian: a

@@ -1,4 +1,4 @@
-"""Per-particle stress and motion maps (MODEL.md §8; the source's Figs. 4a and 8).
+"""Per-particle stress and motion maps (docs/model.md §8; the source's Figs. 4a and 8).
 
 - Maximum in-plane shear stress, the radius of Mohr's circle of the 2-D stress tensor:
   τ_max = √(((σxx − σyy)/2)² + σxy²)  (Pa). It does not depend on the sign convention

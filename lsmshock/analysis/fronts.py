@@ -1,5 +1,5 @@
 """Fronts in y-averaged profiles: elastic precursor, deformation wave, HEL, Hugoniot state,
-and the vanishing of the deformation wave under the rarefaction (MODEL.md §6, §8, §9).
+and the vanishing of the deformation wave under the rarefaction (docs/model.md §6, §8, §9).
 
 The shock runs along +x; s(x) = −σxx(x) ≥ 0 is the compressive stress (Pa) of a profile
 (``profiles.wave_profile``). Two stages, because every threshold is absolute over the run:

@@ -1,4 +1,5 @@
-"""Virtual gauges and the rear free surface (MODEL.md §8: what VISAR and embedded gauges record).
+"""Virtual gauges and the rear free surface (docs/model.md §8: what VISAR and embedded
+gauges record).
 
 - A gauge is Lagrangian, like an embedded manganin gauge: its members are the SAMPLE
   particles (region 0) whose INITIAL x lies within ``half_width_m`` of the gauge position

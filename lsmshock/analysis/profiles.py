@@ -1,4 +1,4 @@
-"""Wave profiles: y-averaged σxx, σyy, vx and damage in x-bins (MODEL.md §8).
+"""Wave profiles: y-averaged σxx, σyy, vx and damage in x-bins (docs/model.md §8).
 
 Particles are binned by their *current* x on regular edges (``profile_edges``).
 

@@ -1,4 +1,4 @@
-"""The front of the severely fractured state (SFS), tracked by its damage (MODEL.md §1, §9).
+"""The front of the severely fractured state (SFS), tracked by its damage (docs/model.md §1, §9).
 
 The source's deformation wave is the front of the SFS: behind it the sample is shattered,
 ahead of it only the elastic precursor has passed, and under a short pulse it stops where
@@ -25,7 +25,7 @@ behind it carries little virial stress), but it shows in the damage. So here:
   up to t_v (at least two frames), m/s.
 
 All positions are initial x from the impact face (m), like the shielded boundary of
-``analysis.voids``, with which x_v is compared (MODEL.md §9: "boundary at 800 ns where it
+``analysis.voids``, with which x_v is compared (docs/model.md §9: "boundary at 800 ns where it
 vanished").
 """
 

@@ -1,4 +1,4 @@
-"""Void collapse and the shielded region (MODEL.md §2 voids, §8 void collapse / shield ratio).
+"""Void collapse and the shielded region (docs/model.md §2 voids, §8 void collapse / shield ratio).
 
 Tracking. A void moves with the material (up to ~150 µm in x). Its *rim* is the set of
 particles whose initial distance r from the void centre satisfies d/2 <= r <= d/2 + rim_m
@@ -25,7 +25,7 @@ a NaN ratio is never collapsed. r_collapse per x-segment = collapsed / voids who
 *initial* centre lies in the segment (Lagrangian, so a segment means the same material in
 every frame), NaN where the segment holds none.
 
-Shielded region. MODEL.md defines it as running from the rear face (x = L) to where
+Shielded region. docs/model.md defines it as running from the rear face (x = L) to where
 r_collapse rises from 0 to 1. A plain scan from the rear ("first segment with r >= level")
 is fragile: one void near the rear that collapses for another reason (a reflected wave, a
 weak grain boundary) would make the whole sample "damaged". We instead fit a step to the
@@ -266,7 +266,7 @@ def region_damage(
 
 
 def collapse_transition(segments: Mapping) -> dict[str, float]:
-    """MODEL.md §8 read literally, seen from the rear face (x = L) over the segments that
+    """docs/model.md §8 read literally, seen from the rear face (x = L) over the segments that
     hold voids: ``rise_start_x_m`` = rear edge of the rear-most segment with r_collapse > 0
     (the shielded region of "from the rear face to where r_collapse rises from 0"), and
     ``rise_end_x_m`` = rear edge of the rear-most segment with r_collapse = 1 (where the

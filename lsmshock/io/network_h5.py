@@ -6,7 +6,8 @@ Layout (format ``lsmshock.network`` version 1): one dataset per array field of N
 ``/lattice_bits``, ``/threshold_j`` (n, 6) f4 or (1, 1) f8, ``/blocks`` (6, 4, 2, 2) N/m,
 ``/knks`` (6, 4, 2) N/m, ``/directions``, ``/reference_m`` (n, 2) m), each with a
 ``unit`` attribute; the scalars (mass_kg, width_m, spacing_m, area_m2, thickness_m,
-contact_kn, n_dropped_bonds, law, rot_kn, rot_ks, rot_kb, inertia_kg_m2) as root attributes.
+contact_kn, n_dropped_bonds, law, rot_kn, rot_ks, rot_kb, rot_ks_break, inertia_kg_m2) as root
+attributes.
 """
 
 from __future__ import annotations

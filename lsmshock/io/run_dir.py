@@ -15,6 +15,20 @@ from lsmshock.config import Config, load_config
 from lsmshock.io.frames_h5 import frame_count
 
 REQUIRED = ("config.toml", "sample.h5", "frames.h5")
+#: every file ``lsmshock run`` writes into its directory (docs/user-guide.md's table)
+RUN_FILES = (
+    "config.toml",
+    "sample.h5",
+    "sample.json",
+    "sample.png",
+    "network.h5",
+    "frames.h5",
+    "frames.xdmf",
+    "series.csv",
+    "run.json",
+    "log.txt",
+    "checkpoint.npz",
+)
 
 
 class NotARunDir(Exception):

@@ -40,6 +40,13 @@ def _cache_dir() -> str:
 numba.config.CACHE_DIR = _cache_dir()
 
 
+def cache_is_warm() -> bool:
+    """Whether this version's kernels were compiled and cached before (an index file
+    in the cache directory): if not, the first run spends about a minute compiling."""
+    path = Path(numba.config.CACHE_DIR)
+    return path.is_dir() and any(path.rglob("*.nbi"))
+
+
 def njit(parallel: bool = False, contract: bool = False):
     """The project's jit decorator: cached, NumPy error model, optionally parallel.
 

@@ -1,4 +1,4 @@
-"""Seed-law bond forces with the fracture check, gathered per particle (MODEL.md §3a, §4).
+"""Seed-law bond forces with the fracture check, gathered per particle (docs/model.md §3a, §4).
 
 For slot k of particle i with neighbour j and d = u_j − u_i (m):
 
@@ -70,7 +70,7 @@ def bond_forces(p, b):
 @njit(parallel=True)
 def bond_energy(p, b, out):
     """e_i = −½ u_i · Σ_k S[k, m] (u_j − u_i) over intact slots into ``out`` (n,) (J):
-    Σ_i e_i = ½ uᵀ K u, the elastic energy, while K is symmetric (MODEL.md §3a). Per
+    Σ_i e_i = ½ uᵀ K u, the elastic energy, while K is symmetric (docs/model.md §3a). Per
     particle, so a serial sum of ``out`` rounds the same for any thread count."""
     u = p.u
     intact = p.intact

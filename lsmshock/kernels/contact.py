@@ -1,4 +1,4 @@
-"""Contact between unbonded particles: repulsion and capped Coulomb friction (MODEL.md §5).
+"""Contact between unbonded particles: repulsion and capped Coulomb friction (docs/model.md §5).
 
 For two particles closer than l that share no intact bond, with r̂ from i to j:
 
@@ -338,7 +338,8 @@ def slot_contacts(p, b, law, slots, virial, want_virial, dt, advance):
     the friction power (W, half per pair) and contact energy (J, half per pair) of each
     particle with a broken bond into ``slots.power`` and ``slots.energy`` (and with
     ``want_virial`` Σ_j r_ij ⊗ f_ij as (xx, yy, xy) into ``virial`` (n, 3)); returns the
-    total power.
+    total power, summed serially after the parallel loop so that it is the same for any
+    thread count (a prange reduction's order follows the threads).
 
     Friction: with ``law.kt`` = 0 the capped law of ``pair_force``. With ``kt`` > 0 a
     spring-slider with memory (contact.friction_law = "spring"): ``slots.stick[i, k]`` (m) is
@@ -378,7 +379,6 @@ def slot_contacts(p, b, law, slots, virial, want_virial, dt, advance):
     omega = p.omega
     moment = p.moment
     spin = omega.shape[0] > 0
-    total = 0.0
     for i in prange(u.shape[0]):
         lost = np.int64(intact0[i]) & ~np.int64(intact[i])
         if lost == 0:
@@ -393,7 +393,9 @@ def slot_contacts(p, b, law, slots, virial, want_virial, dt, advance):
             moment[i] += mz
         power[i] = pw
         energy[i] = en
-        total += pw
+    total = 0.0
+    for i in range(power.shape[0]):  # serial: the same sum for 1 and 2 threads
+        total += power[i]
     return total
 
 

@@ -1,6 +1,6 @@
 """Contact of fast fragments, searched afresh every step instead of kept in the pair list.
 
-A free particle flying at km/s (debris of the seed law's surface bonds; MODEL.md §5)
+A free particle flying at km/s (debris of the seed law's surface bonds; docs/model.md §5)
 needs a pair-list skin of many l, or forces a rebuild every few steps. In the shattered
 9.3 % scene at 800 ns, 23 of 5e5 candidates moved faster than 300 m/s (up to 3.4 km/s),
 and they rebuilt the whole pair list (0.16 s) every second step.

@@ -1,6 +1,6 @@
 """Velocity-Verlet stepping of the whole network, one compiled chunk of steps at a time.
 
-Order of one step (MODEL.md §7), with h = Δt / 2m:
+Order of one step (docs/model.md §7), with h = Δt / 2m:
 
 1. v ← v + h f;  driven particles: v ← v_drive;  u ← u + Δt v (a pressure-driven plate
    first kicks its own velocity: V ← V + (Δt / 2M)(p W t + F_x), ``drive.push`` = p W t,

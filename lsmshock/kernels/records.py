@@ -79,15 +79,17 @@ class SpringLaw(NamedTuple):
 
     rotational: False for "seed" (the FE blocks of Bonds), True for "rotational"
     (kernels/rotational.py); kn, ks (N/m) its normal and shear stiffness, kb (N m/rad)
-    its bending stiffness, inertia (kg m²) a particle's moment of inertia m l² / 8
-    (zeros under the seed law); work (n, 3, 4) f8 the rotational kernel's scratch, one
-    row per bond (size 0 under the seed law).
+    its bending stiffness, ks_break (N/m) the shear stiffness the break criterion
+    weighs the shear with (w ks, ``model.break_shear_weight``), inertia (kg m²) a
+    particle's moment of inertia m l² / 8 (zeros under the seed law); work (n, 3, 4) f8
+    the rotational kernel's scratch, one row per bond (size 0 under the seed law).
     """
 
     rotational: bool
     kn: float
     ks: float
     kb: float
+    ks_break: float
     inertia: float
     work: np.ndarray
 

@@ -1,5 +1,5 @@
 """The "rotational" spring law: co-rotational bonds between particles that turn
-(docs/model.md §3b, MODEL.md §3b), gathered per particle with the fracture check.
+(docs/model.md §3b), gathered per particle with the fracture check.
 
 For slot k of particle i with neighbour j, reference vector r0 = l n_k (length l, angle
 φ0 = 60° k) and current vector r = l n_k + u_j − u_i:
@@ -17,8 +17,11 @@ and its exact gradient, with n = r / |r| and s = n turned by +90°:
 (F_j = −F_i, M_j = ks l δs / 2 − kb Δθ). A rigid motion changes none of δn, γ, Δθ, so it
 carries no force; per bond F_i + F_j = 0 and r × F_j + M_i + M_j = 0, so momentum,
 angular momentum (orbital + spin) and energy are conserved whatever breaks. The bond
-breaks for good when ½ kn ⟨δn⟩₊² + ½ ks δs² ≥ U_s (bending does not count: kb is a
-regularising choice, not a material constant, and a crack opens by stretch and shear).
+breaks for good when ½ kn ⟨δn⟩₊² + w ½ ks δs² ≥ U_s, w = ``model.break_shear_weight``
+(1/4 by default, so that the shear term is the seed law's ½ ks_seed δs² and one U_s
+means one material under both laws: docs/rotational-law.md, "Calibration"). Bending does
+not count: kb is a regularising choice, not a material constant, and a crack opens by
+stretch and shear.
 What it held joins ``p.fracture`` (J, cumulative, half at each end): ½ kn ⟨δn⟩₊² +
 ½ ks δs² + ½ kb Δθ², all of U but the compressive normal part ½ kn ⟨−δn⟩₊², which the
 contact of the broken pair takes over unchanged (kernels/contact.py: f = kn (l − r),
@@ -75,8 +78,8 @@ def rotational_forces(p, b, law, dt):
     """Write forces ``p.f`` (n, 2) and moments ``p.moment`` (n,); clear the ``p.intact``
     bits of bonds that break and add the energy they held to ``p.fracture`` (n,).
     ``p``: Particles (theta, moment, fracture of size n; v and omega the drift's, at the
-    half step), ``b``: Bonds (``b.thr2`` = 2 U_s), ``law``: SpringLaw (kn, ks, kb and the
-    scratch ``work`` (n, 3, 4)), ``dt`` the step (s).
+    half step), ``b``: Bonds (``b.thr2`` = 2 U_s), ``law``: SpringLaw (kn, ks, kb, the
+    break criterion's ks_break and the scratch ``work`` (n, 3, 4)), ``dt`` the step (s).
 
     Two passes, so that each bond's trigonometry is done once: the first, per particle,
     takes the bonds of its slots 0-2 (each bond is slot k < 3 of exactly one end), decides
@@ -107,6 +110,7 @@ def rotational_forces(p, b, law, dt):
     kn = law.kn
     ks = law.ks
     kb = law.kb
+    ks_break = law.ks_break
     work = law.work
     n = u.shape[0]
     for i in prange(n):  # pass 1: each bond once, at the end whose slot k < 3 holds it
@@ -118,14 +122,14 @@ def rotational_forces(p, b, law, dt):
                 rx, ry, dist, dn, ds, dth = bond_state(u, theta, dirs, l, i, j, k)
                 dnp = max(dn, 0.0)
                 t2 = thr2[0, 0] if uniform_thr else thr2[i, k]
-                tearing = kn * dnp * dnp + ks * ds * ds  # 2 U_break
+                tearing = kn * dnp * dnp + ks_break * ds * ds  # 2 U_break
                 m_shear = 0.5 * ks * l * ds
                 m_bend = kb * dth
                 if tearing >= t2:
                     bits &= ~np.uint8(1 << k)
                     # lost at the break: all but the compressive normal force (the contact's)
                     lx, ly = bond_force(rx, ry, dist, dnp, ds, kn, ks, l)
-                    half = 0.25 * (tearing + kb * dth * dth)
+                    half = 0.25 * (kn * dnp * dnp + ks * ds * ds + kb * dth * dth)
                     mine = lx * v[i, 0] + ly * v[i, 1] + (m_shear + m_bend) * omega[i]
                     theirs = -(lx * v[j, 0] + ly * v[j, 1]) + (m_shear - m_bend) * omega[j]
                     released += half + 0.5 * dt * mine

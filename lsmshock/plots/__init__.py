@@ -1,7 +1,8 @@
 """Figures: the only package that imports matplotlib; data in, Figure out (`save` writes).
 
 `sample` draws a built sample; `analysis` (line figures) and `maps` (images) draw what
-`lsmshock analyze` computes; `bench` draws the benchmarks' records. The non-interactive
+`lsmshock analyze` computes; `movie` (imported on its own) animates a run's frames;
+`bench` draws the benchmarks' records. The non-interactive
 Agg backend is chosen here, once, before any submodule imports pyplot.
 """
 
@@ -20,7 +21,7 @@ from lsmshock.plots.analysis import (  # noqa: E402
     profiles_figure,
     tradeoff_figure,
 )
-from lsmshock.plots.base import close, save  # noqa: E402
+from lsmshock.plots.base import close, run_title, save  # noqa: E402
 from lsmshock.plots.bench import scaling_figure  # noqa: E402
 from lsmshock.plots.maps import (  # noqa: E402
     damage_maps_figure,
@@ -45,6 +46,7 @@ __all__ = [
     "particle_map_figure",
     "profiles_figure",
     "relative_velocity_figure",
+    "run_title",
     "sample_figure",
     "save",
     "scaling_figure",

@@ -1,4 +1,4 @@
-"""Line figures of `lsmshock analyze` (MODEL.md §8): wave profiles, the x–t diagram of the
+"""Line figures of `lsmshock analyze` (docs/model.md §8): wave profiles, the x–t diagram of the
 fronts, void collapse per segment, crack counts, fragment sizes, gauges, and comparisons.
 
 Each takes the tables the analysis writes (pandas DataFrames, SI columns) and returns a
@@ -20,11 +20,13 @@ from lsmshock.plots.base import (
     GPA,
     MM,
     NS,
+    clip_note,
     column,
     has_rows,
     note,
     ns_label,
     number,
+    robust_limits,
     sequence_colours,
 )
 from lsmshock.plots.maps import (  # noqa: F401 (re-exported: one place for the analysis figures)
@@ -47,10 +49,20 @@ def _zero(ax) -> None:
     ax.axhline(0.0, color="0.8", lw=0.6, zorder=0, label="_zero")
 
 
-def profiles_figure(profiles, times_s: Sequence[float]) -> Figure:
+def profiles_figure(
+    profiles,
+    times_s: Sequence[float],
+    *,
+    sample_length_m: float | None = None,
+    trap_x_m: tuple[float, float] | None = None,
+) -> Figure:
     """−σxx, −σyy (GPa), vx (m/s) and damage, y-averaged, against x (mm): one line per
-    requested time, drawn from the nearest stored frame (its time is the label), as in
-    the source's wave-profile figures (Yu & He 2017, Figs. 9a, 11c)."""
+    requested time, drawn from the nearest stored frame (its time is the label, and a
+    note says when the asked times were snapped to other frame times), as in the
+    source's wave-profile figures (Yu & He 2017, Figs. 9a, 11c). The vx axis has robust
+    limits (1st-99th percentile, widened): a debris spike would hide the signal, so
+    clipped points are counted in its corner. The sample's rear face (x = L) and the
+    trap behind it are marked at their initial positions."""
     fig, axes = plt.subplots(4, 1, sharex=True, figsize=(8.5, 9.5), layout="constrained")
     for ax, (_, label, _) in zip(axes, _PROFILE_PANELS, strict=True):
         ax.set_ylabel(label)
@@ -65,18 +77,57 @@ def profiles_figure(profiles, times_s: Sequence[float]) -> Figure:
         return fig
     for ax in axes[:3]:
         _zero(ax)
+    _regions(axes, sample_length_m, trap_x_m)
     t_all = column(profiles, "time_s")
+    drawn, vx = [], []
     for t, colour in zip(times, sequence_colours(len(times)), strict=True):
         f = frames[np.nanargmin(np.abs(frames - t))] if np.isfinite(t) else frames[0]
+        drawn.append(f)
         rows = profiles[t_all == f].sort_values("x_m")
         x = column(rows, "x_m") * MM
+        vx.append(column(rows, "vx_m_s"))
         for ax, (col, _, factor) in zip(axes, _PROFILE_PANELS, strict=True):
             ax.plot(x, column(rows, col) * factor, color=colour, lw=1.2, label=ns_label(f))
     for ax, (col, _, _) in zip(axes, _PROFILE_PANELS, strict=True):
         if not np.isfinite(column(profiles, col)).any():
             note(ax, f"no {col} data")
+    v = np.concatenate(vx)
+    if np.isfinite(v).any():
+        clip_note(axes[2], v, *robust_limits(v)[:2], "m/s")
     axes[0].legend(fontsize=8, ncols=min(len(times), 4), loc="best")
+    snapped = [
+        (t, f) for t, f in zip(times, drawn, strict=True) if abs(f - t) > 1e-3 * max(abs(t), 1e-12)
+    ]
+    if snapped:
+        pairs = ", ".join(f"{t * NS:.4g} → {f * NS:.4g}" for t, f in snapped)
+        axes[0].set_title(
+            f"asked times snapped to the nearest stored frames (ns): {pairs}",
+            fontsize=8,
+            color="0.35",
+            loc="left",
+        )
     return fig
+
+
+def _regions(axes, sample_length_m: float | None, trap_x_m) -> None:
+    """The sample's rear face and the trap (initial x) on every panel."""
+    has_trap = trap_x_m is not None and trap_x_m[1] > trap_x_m[0]
+    if sample_length_m:
+        label = "sample | trap (initial x)" if has_trap else "sample rear face (initial x)"
+        for i, ax in enumerate(axes):
+            ax.axvline(
+                sample_length_m * MM, color="0.3", ls=":", lw=1, label=label if i == 0 else "_"
+            )
+    if has_trap:
+        for i, ax in enumerate(axes):
+            ax.axvspan(
+                trap_x_m[0] * MM,
+                trap_x_m[1] * MM,
+                color="0.5",
+                alpha=0.12,
+                lw=0,
+                label="trap" if i == 0 else "_",
+            )
 
 
 def fronts_figure(fronts, waves: dict | None) -> Figure:
@@ -84,7 +135,8 @@ def fronts_figure(fronts, waves: dict | None) -> Figure:
     fitted lines x = x0 + c t with their speeds, the point where the deformation wave
     vanishes), and the front of the severely fractured state found in the damage
     (``analysis.sfs_front``, where it stops). Right: the amplitudes behind them (HEL,
-    Hugoniot stress, peak, GPa) and the Hugoniot particle velocity (m/s, twin axis)."""
+    Hugoniot stress, peak, GPa) and the Hugoniot particle velocity (m/s, twin axis,
+    drawn only when a deformation wave was found)."""
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12, 4.8), layout="constrained")
     ax.set_xlabel("front position x (mm)")
     ax.set_ylabel("time t (ns)")
@@ -132,8 +184,6 @@ def fronts_figure(fronts, waves: dict | None) -> Figure:
     ax2.set_xlabel("time t (ns)")
     ax2.set_ylabel("|σxx| behind the front (GPa, compressive)")
     ax2.grid(alpha=0.3)
-    ax3 = ax2.twinx()
-    ax3.set_ylabel("Hugoniot particle velocity vx (m/s)")
     handles = []
     for key, name, style in (
         ("precursor_stress_pa", "precursor (HEL)", "C0o-"),
@@ -144,7 +194,9 @@ def fronts_figure(fronts, waves: dict | None) -> Figure:
         if np.isfinite(s).any():
             handles += ax2.plot(t * NS, np.abs(s) * GPA, style, ms=3, lw=1, label=name)
     u = column(fronts, "hugoniot_vx_m_s")
-    if np.isfinite(u).any():
+    if np.isfinite(u).any():  # the twin axis only when there is a deformation wave
+        ax3 = ax2.twinx()
+        ax3.set_ylabel("Hugoniot particle velocity vx (m/s)")
         handles += ax3.plot(t * NS, u, "C2d--", ms=3, lw=1, label="Hugoniot vx (right)")
     if handles:
         ax2.legend(handles=handles, fontsize=8, loc="best")

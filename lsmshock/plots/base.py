@@ -1,7 +1,7 @@
 """What every figure shares: display units, the "no data" note, saving and closing.
 
 Display units (data stay SI until drawn): lengths in mm (µm for windows under 0.5 mm),
-stresses in GPa, times in ns. A shock is σxx < 0 (tension positive, MODEL.md §8), so the
+stresses in GPa, times in ns. A shock is σxx < 0 (tension positive, docs/model.md §8), so the
 stress panels show −σ, compression upwards, and say so on the axis.
 """
 
@@ -83,3 +83,51 @@ def length_unit(span_m: float) -> tuple[str, float]:
 def sequence_colours(n: int, cmap: str = "viridis") -> list:
     """n colours along a sequential map (early times / near gauges dark, late ones light)."""
     return list(plt.get_cmap(cmap)(np.linspace(0.0, 0.85, max(n, 1))))[:n]
+
+
+def robust_limits(
+    values, q: tuple[float, float] = (1.0, 99.0), pad: float = 0.1, spike: float = 0.5
+) -> tuple[float, float, int]:
+    """(lo, hi, n_outside): axis limits that a few outliers (a debris bin at −670 m/s
+    beside a 0-150 m/s signal) do not set. The core is the q-th percentiles of the finite
+    values and zero; a side whose extreme lies more than ``spike`` x the core's span
+    beyond it is cut at the core plus ``pad`` of the span, otherwise it reaches the
+    extreme (plus the pad). n_outside counts the values left outside."""
+    v = np.asarray(values, dtype=np.float64).ravel()
+    v = v[np.isfinite(v)]
+    if not v.size:
+        return -1.0, 1.0, 0
+    a, b = np.percentile(v, q)
+    a, b = min(a, 0.0), max(b, 0.0)
+    span = (b - a) or max(abs(a), abs(b), 1.0)
+    lo = a - pad * span if v.min() < a - spike * span else min(v.min(), a) - pad * span
+    hi = b + pad * span if v.max() > b + spike * span else max(v.max(), b) + pad * span
+    return float(lo), float(hi), int(np.count_nonzero((v < lo) | (v > hi)))
+
+
+def clip_note(ax: Axes, values, lo: float, hi: float, unit: str) -> None:
+    """Set ylim (lo, hi) and, when values lie outside it, say so in the axes' corner
+    (how many, and the extreme values in ``unit``)."""
+    v = np.asarray(values, dtype=np.float64).ravel()
+    v = v[np.isfinite(v)]
+    ax.set_ylim(lo, hi)
+    out = v[(v < lo) | (v > hi)]
+    if out.size:
+        ax.text(
+            0.995,
+            0.03,
+            f"{out.size} outlier point(s) clipped (range {v.min():.4g} to {v.max():.4g} {unit})",
+            transform=ax.transAxes,
+            ha="right",
+            va="bottom",
+            fontsize=7,
+            color="0.35",
+        )
+
+
+def run_title(fig: Figure, run: str | None) -> None:
+    """Put the run's name at the top of a figure (before any existing suptitle)."""
+    if not run:
+        return
+    old = fig.get_suptitle()
+    fig.suptitle(f"{run}: {old}" if old else run, fontsize=10, x=0.01, ha="left")

@@ -1,4 +1,4 @@
-"""Image figures of `lsmshock analyze` (MODEL.md §8): per-particle maps (damage, τ_max,
+"""Image figures of `lsmshock analyze` (docs/model.md §8): per-particle maps (damage, τ_max,
 fragments), damage maps at several times, fragments-removed views, relative velocity.
 
 A map is not a scatter: the particles (up to ~760 000) are binned onto square pixels of

@@ -1,5 +1,5 @@
 """The figure of `lsmshock validate`: E(η) and G(η) of the elastic validation, with
-Walsh's relations and the source's dense values (MODEL.md §9; lsmshock.validation)."""
+Walsh's relations and the source's dense values (docs/model.md §9; lsmshock.validation)."""
 
 from __future__ import annotations
 

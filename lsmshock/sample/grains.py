@@ -1,4 +1,4 @@
-"""Voronoi grains, misorientations and bond fracture thresholds (MODEL.md §2, §4).
+"""Voronoi grains, misorientations and bond fracture thresholds (docs/model.md §2, §4).
 
 Grains: a Poisson-Voronoi tessellation, ``round(area / D^2)`` seeds uniform over the
 scene, periodic in y; each grain gets an orientation uniform in [0°, 60°) (the

@@ -5,7 +5,7 @@ Rows run along x (a bond family lies along the shock direction); row ``r`` sits 
 Top and bottom are periodic with period ``H = R h``; ``R`` must be even (so row parity
 alternates across the wrap) and at least 4 (so a bond has one nearest periodic image).
 Sites are addressed by ``(row, col)``; ``col`` counts from the leftmost column of the
-whole scene (piston or flyer, sample, trap). MODEL.md §2.
+whole scene (piston or flyer, sample, trap). docs/model.md §2.
 """
 
 from __future__ import annotations
@@ -73,7 +73,7 @@ def make_grid(spacing_m: float, n_rows: int, columns: list[tuple[int, int]]) -> 
 
 def bondable(region_a: np.ndarray, region_b: np.ndarray) -> np.ndarray:
     """Bonds join sites of one region, and the piston to the sample (it drives it);
-    flyer / sample / trap interfaces carry contact only (MODEL.md §2, §5)."""
+    flyer / sample / trap interfaces carry contact only (docs/model.md §2, §5)."""
     same = region_a == region_b
     piston = ((region_a == REGION_PISTON) & (region_b == REGION_SAMPLE)) | (
         (region_b == REGION_PISTON) & (region_a == REGION_SAMPLE)

@@ -1,7 +1,7 @@
 """Round voids: random non-overlapping placement to a target porosity, and carving.
 
 Porosity is measured on the lattice: removed sample sites / sample sites (each site
-stands for the same area (sqrt(3)/2) l^2, MODEL.md §2). A site is removed when its
+stands for the same area (sqrt(3)/2) l^2, docs/model.md §2). A site is removed when its
 centre lies strictly inside a void (periodic in y).
 
 Placement is random sequential addition: candidate centres uniform over the sample

@@ -1,11 +1,11 @@
 """``lsmshock analyze RUN_DIR``: stream the frames of a run through the analyses of
-MODEL.md §8 and write ``analysis/`` (CSV, JSON, OVITO export) and ``figures/`` (PNG).
+docs/model.md §8 and write ``analysis/`` (CSV, JSON, OVITO export) and ``figures/`` (PNG).
 
 Order: read the static description (sample, bond table, config); one pass over the frames,
 one frame in memory at a time (``workflows/analysis_pass.py``: the full-size run stays far
 below 4 GiB); then fronts and waves, void collapse per segment, the shielded region and the
-summary (here); then the files; figures last (``workflows/analyze_figures.py``: a figure that
-fails is reported, the numbers are already written).
+summary (here); then the files; figures and the movie last (``workflows/analyze_figures.py``:
+a figure that fails is reported, the numbers are already written).
 """
 
 from __future__ import annotations
@@ -67,7 +67,7 @@ def _front_options(cfg: Config) -> dict:
 
 def _shield(st: RunStatic, collapse: dict, seg_damage: np.ndarray, edges: np.ndarray) -> dict:
     """The shielded region from the collapse ratio, or from the damage when the sample
-    has fewer than ``analysis.min_voids_for_collapse`` voids (MODEL.md §8)."""
+    has fewer than ``analysis.min_voids_for_collapse`` voids (docs/model.md §8)."""
     a, L = st.cfg.analysis, st.length_m
     n_voids = int(np.sum(collapse["n_voids"]))
     b_c, len_c = vds.shielded_from_collapse(collapse, L, a.shield_collapse_level)
@@ -108,6 +108,28 @@ def segment_edges(length: float, step: float) -> np.ndarray:
 def _num(v) -> float | None:
     v = float(v)
     return v if np.isfinite(v) else None
+
+
+def on_grid(v: float | None, step: float) -> float | None:
+    """A value measured on a grid of spacing ``step``, rounded to the decimals that
+    resolve the grid (a thousandth of a step): 0.0005, not 0.0004999999999999998."""
+    if v is None or not np.isfinite(v):
+        return None
+    return round(float(v), max(0, 3 - int(np.floor(np.log10(step)))))
+
+
+#: summary / waves keys measured on the segment grid (analysis.segment_m) and on the SFS
+#: grid (analysis.sfs_bin_m)
+SEGMENT_KEYS = (
+    "shield_boundary_x_m",
+    "shielded_length_m",
+    "shielded_length_collapse_m",
+    "shielded_length_damage_m",
+    "collapse_rise_start_x_m",
+    "collapse_rise_end_x_m",
+    "shielded_length_rear_scan_m",
+)
+SFS_KEYS = ("sfs_final_x0_m", "sfs_max_x0_m", "sfs_stop_x0_m")
 
 
 def analyze(path: Path, cfg: Config, say=lambda m: None, export=None) -> Analysis:
@@ -152,10 +174,16 @@ def analyze(path: Path, cfg: Config, say=lambda m: None, export=None) -> Analysi
         if len(flags)
         else None
     )
+    for key in SEGMENT_KEYS:
+        shield[key] = on_grid(shield[key], a.segment_m)
+    for key in SFS_KEYS:
+        waves[key] = on_grid(waves[key], a.sfs_bin_m)
     boundary = shield["shield_boundary_x_m"]
-    stop = sfs["sfs_stop_x0_m"]
+    stop = waves["sfs_stop_x0_m"]
     shield["boundary_minus_sfs_stop_m"] = (
-        None if boundary is None or stop is None else float(boundary - stop)
+        None
+        if boundary is None or stop is None
+        else on_grid(boundary - stop, min(a.segment_m, a.sfs_bin_m))
     )
     dmg_in, dmg_sh = vds.region_damage(
         x0s, damage, np.nan if boundary is None else boundary, st.in_sample
@@ -227,9 +255,13 @@ def analyze_run(
     overrides: list[str] | None = None,
     *,
     figures: bool = True,
+    movie: bool | None = None,
     say: Callable[[str], None] = lambda m: None,
 ) -> dict:
-    """Analyse one run directory into ``analysis/`` and ``figures/``; returns the summary."""
+    """Analyse one run directory into ``analysis/`` and ``figures/``; returns the summary.
+
+    ``movie``: write figures/shock.mp4 (or .gif without ffmpeg); None: with the figures
+    when the run has at least ``analyze_figures.MOVIE_MIN_FRAMES`` (10) analysed frames."""
     from lsmshock.io.extxyz import ExtXYZWriter
     from lsmshock.io.run_dir import check_run_dir
 
@@ -246,12 +278,9 @@ def analyze_run(
         result = analyze(path, cfg, say, export)
     _write_tables(result, out, cfg)
     say(f"{out}: tables written")
-    if figures:
-        from lsmshock.workflows.analyze_figures import draw_all
+    from lsmshock.workflows.analyze_figures import draw_outputs
 
-        for problem in draw_all(result, path / "figures"):
-            say(f"figure not drawn: {problem}")
-        say(f"{path / 'figures'}: figures drawn")
+    draw_outputs(result, path, figures=figures, movie=movie, say=say)
     return result.summary
 
 

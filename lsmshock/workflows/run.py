@@ -21,6 +21,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import numba
+
 from lsmshock.config import Config, config_to_toml, load_config
 from lsmshock.frames import frame_fields
 from lsmshock.io.checkpoint import load_checkpoint, save_checkpoint
@@ -31,6 +33,7 @@ from lsmshock.io.provenance import versions
 from lsmshock.io.sample_h5 import read_sample
 from lsmshock.io.series_csv import SeriesWriter
 from lsmshock.io.xdmf import write_xdmf
+from lsmshock.kernels import cache_is_warm
 from lsmshock.observables import SERIES_COLUMNS, contact_candidates
 from lsmshock.solver import Simulation
 from lsmshock.threads import use_threads
@@ -112,8 +115,10 @@ def run_directory(
     threads: int | None,
     say: Callable[[str], None] = lambda m: None,
     progress: Callable[[dict], None] = lambda p: None,
+    sources: list[str] | None = None,
 ) -> RunResult:
-    """Run ``cfg`` in ``out``, which the caller prepared with sample.h5 in it."""
+    """Run ``cfg`` in ``out``, which the caller prepared with sample.h5 in it;
+    ``sources`` (config.made_from) head the config.toml it writes."""
     n_threads = use_threads(threads)
     log = (out / "log.txt").open("a" if resume else "w")
 
@@ -125,8 +130,13 @@ def run_directory(
     if resume:
         _check_resumable(cfg, out)
     else:
-        write_text(out / "config.toml", config_to_toml(cfg))
+        write_text(out / "config.toml", config_to_toml(cfg, sources))
     sample = read_sample(out / "sample.h5")
+    if not cache_is_warm():
+        tell(
+            "compiling the kernels: about a minute, once per lsmshock version (cached in "
+            f"{numba.config.CACHE_DIR})"
+        )
     sim = Simulation(sample, cfg)
     if not resume or not (out / "network.h5").is_file():
         write_network(out / "network.h5", sim.net)  # what analyze reads of the run

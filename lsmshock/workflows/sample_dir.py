@@ -16,17 +16,22 @@ from lsmshock.schema import ConfigError
 
 
 def write_sample_dir(
-    cfg: Config, out: Path, plot: bool = True, progress: Callable[[str], None] | None = None
+    cfg: Config,
+    out: Path,
+    plot: bool = True,
+    progress: Callable[[str], None] | None = None,
+    sources: list[str] | None = None,
 ) -> tuple[Sample, list[str]]:
     """Build the sample of ``cfg`` into the existing directory ``out``.
 
-    Files: ``config.toml`` (resolved config), ``sample.h5``, ``sample.json`` (summary
+    Files: ``config.toml`` (resolved config, headed by the ``sources`` that made it),
+    ``sample.h5``, ``sample.json`` (summary
     figures, see ``Sample.summary``), ``sample.png`` (unless ``plot`` is false).
     Returns the sample and the notes of the build.
     """
     say = progress or (lambda _m: None)
     toml_text = config_to_toml(cfg)
-    write_text(out / "config.toml", toml_text)
+    write_text(out / "config.toml", config_to_toml(cfg, sources))
     sample, notes = build_sample(cfg, say)
     say("writing sample.h5")
     vers = versions()

@@ -12,6 +12,7 @@ Files (each written under a temporary name and renamed when complete):
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -21,15 +22,17 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from lsmshock.config import config_to_toml
+from lsmshock.config import config_to_toml, made_from
 from lsmshock.io.outdir import atomic_path, write_json, write_text
 from lsmshock.io.provenance import versions
 from lsmshock.threads import use_threads
 from lsmshock.validation import FULL, QUICK, Mode, Result, configs, validate
 
 
-def mode_of(quick: bool) -> Mode:
-    return QUICK if quick else FULL
+def mode_of(quick: bool, files: list | tuple = ()) -> Mode:
+    """The quick or full validation, of the config ``files`` (a base and overlays) if
+    given."""
+    return dataclasses.replace(QUICK if quick else FULL, files=tuple(str(f) for f in files))
 
 
 def run_validation(
@@ -39,6 +42,7 @@ def run_validation(
     threads: int | None = None,
     plot: bool = True,
     say: Callable[[str], None] | None = None,
+    files: list | tuple = (),
 ) -> Result:
     """Run the validation of the mode into the existing directory ``out``; returns the
     result (``result.passed`` says whether every check holds). Raises ConfigError on bad
@@ -46,7 +50,7 @@ def run_validation(
     import numba
 
     say = say or (lambda _m: None)
-    mode = mode_of(quick)
+    mode = mode_of(quick, files)
     cfgs = configs(mode, overrides)
     before = numba.get_num_threads()
     use_threads(threads)
@@ -62,7 +66,7 @@ def run_validation(
     finally:
         numba.set_num_threads(before)
     wall = time.perf_counter() - t0
-    write_text(out / "config.toml", config_to_toml(cfgs[0]))
+    write_text(out / "config.toml", config_to_toml(cfgs[0], made_from(files, overrides)))
     table = pd.DataFrame(result.rows)
     with atomic_path(out / "validation.csv") as tmp:
         table.to_csv(tmp, index=False)

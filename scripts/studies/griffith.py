@@ -8,13 +8,15 @@ A dense strip (W = 80 l wide, 2W long, free top and bottom, one crystal) with a 
 half-length a across the middle (the bonds that cross x = L/2 within a of the mid-height
 removed) is pulled along x by statics.uniaxial_tension (linear: the seed law's network,
 the rotational law's Hessian at the reference state). At ε0 = 1e-3 the largest break
-energy over the bonds, U_max = ½ kn ⟨δn⟩₊² + ½ ks δs² (each law's own springs), sets the
+energy over the bonds, U_max = ½ kn ⟨δn⟩₊² + ½ k δs² (each law's own criterion: k = ks
+for the seed law, w ks for the rotational law, w = ``model.break_shear_weight``), sets the
 strain at which the first bond breaks, ε_c = ε0 √(U_s / U_max), and the far stress σ_c.
 Then G = π a σ_c² sec(π a / W) / E (plane stress, a centre crack in a strip of width W)
 is the toughness the lattice shows, and G / G_c is what a threshold U_s = G_c l t / 2
-means under that law. Two crack lengths show the size dependence. The ratio of the two
-laws' G / G_c is the factor on U_s that gives them equal toughness in tension; the break
-onset under uniaxial compression (tests/physics/test_rotational_law.py) asks for 4.
+means under that law. Two crack lengths show the size dependence. The rotational law runs
+at w = 1/4 (the default: the shear term the seed law's) and w = 1 (its whole shear
+energy); the break onset under uniaxial compression (tests/physics/test_rotational_law.py)
+is the other calibration measure.
 """
 
 from __future__ import annotations
@@ -52,7 +54,7 @@ def cracked(sample, half_length_m: float):
 
 
 def max_break_energy(net, u, theta) -> float:
-    """Largest ½ kn ⟨δn⟩₊² + ½ ks δs² over the bonds (J), each law's criterion."""
+    """Largest ½ kn ⟨δn⟩₊² + ½ k δs² over the bonds (J), each law's criterion."""
     l, best = net.spacing_m, 0.0
     for k in range(6):
         on = net.neighbour[:, k] >= 0
@@ -67,7 +69,7 @@ def max_break_energy(net, u, theta) -> float:
             alpha = np.arctan2(n_k[0] * r[:, 1] - n_k[1] * r[:, 0], r @ n_k)
             dn = dist - l
             ds = l * (alpha - 0.5 * (theta[i] + theta[j]))
-            kn, ks = net.rot_kn, net.rot_ks
+            kn, ks = net.rot_kn, net.rot_ks_break
         else:
             dn, ds = d @ n_k, d @ s_k
             kn = net.knks[k, net.tri_mask[i, k], 0]
@@ -78,13 +80,14 @@ def max_break_energy(net, u, theta) -> float:
 
 
 def main() -> None:
-    for law in ("seed", "rotational"):
+    for law, weight in (("seed", 0.25), ("rotational", 0.25), ("rotational", 1.0)):
         for a_l in (6, 12):
             w = W_L * 1e-6 * math.sqrt(3) / 2  # rows of √3 l / 2
             cfg = load_config(
                 None,
                 [f"lattice.length_m={L_OVER_W * W_L * 1e-6:g}", f"lattice.width_m={w:.6e}",
-                 "grains.enabled=false", "voids.porosity=0", f"model.law={law}"],
+                 "grains.enabled=false", "voids.porosity=0", f"model.law={law}",
+                 f"model.break_shear_weight={weight}"],
             )  # fmt: skip
             sample = build_sample(cfg)[0]
             a = a_l * sample.spacing_m
@@ -98,6 +101,8 @@ def main() -> None:
             e = cfg.material.youngs_modulus_pa
             g = math.pi * a * sigma_c**2 / math.cos(math.pi * a / width) / e
             rec = {"law": law, "crack_half_length_l": a_l, "width_m": width}
+            if law == "rotational":
+                rec["break_shear_weight"] = weight
             rec |= {
                 "sigma_c_pa": sigma_c,
                 "g_j_m2": g,

@@ -6,7 +6,7 @@
   lasts until the elastic front has crossed 90 % of the sample. Columns: the least
   distance between any two particles over the run (sampled every step, periodic in y)
   in units of l; the compression it stands for over the plateau strain
-  ε = u_p / c_L (MODEL.md §6); the unaccounted energy over the energy put in at the end
+  ε = u_p / c_L (docs/model.md §6); the unaccounted energy over the energy put in at the end
   and its largest magnitude after the first tenth of the run; the dissipated share;
   broken bonds; x momentum minus what the piston gave (or the flyer had), relative;
   whether any state was non-finite.
@@ -16,7 +16,7 @@
   (healthy, or the step at which Simulation.healthy() reports the blow-up), energy error,
   broken bonds.
 * ``geometry``: the degenerate geometries (``lsmshock.scenes.GEOMETRIES``, which
-  tests/test_extremes.py runs too) at 300 m/s.
+  tests/physics/test_extremes.py runs too) at 300 m/s.
 
     python scripts/studies/stability_extremes.py [velocity|dt|geometry ...] [--length 100e-6]
         [--width 20e-6] [--porous] [--threads 1]

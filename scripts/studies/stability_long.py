@@ -1,7 +1,7 @@
 """Energy drift of long elastic runs (issue 6: numerical stability at the extremes).
 
 Two scenes, each stepped ``--steps`` steps (default 1e5) at ``run.dt_safety`` = 0.2 (the
-default) and 0.9 (close to the bound min_i √(2 m / Σ_j ‖k_ij‖), MODEL.md §7):
+default) and 0.9 (close to the bound min_i √(2 m / Σ_j ‖k_ij‖), docs/model.md §7):
 
 * ``clamped``: a dense elastic lattice held by a piston at rest (a fixed wall), free at
   the right, every particle given a random velocity (σ = 1 m/s): every mode excited, no

@@ -4,11 +4,11 @@ Each variant is ``lsmshock run`` + ``lsmshock analyze`` in a fresh process under
 ``/usr/bin/time`` (wall seconds and peak memory of the run), on ``configs/pzt_9p3.toml``
 narrowed to ``--width`` and shortened to ``--duration`` (stated in the output). The
 reference is the finest setting: l = 1 µm, dt = 0.2 x the bound, a momentum trap long
-enough that nothing comes back inside the run (MODEL.md §6), friction 0.3, frames every
+enough that nothing comes back inside the run (docs/model.md §6), friction 0.3, frames every
 ``--frame`` s. The variants change one knob each:
 
 - lattice spacing 2 and 4 µm (voids, grains, flyer in physical units; the bond
-  thresholds follow from the fracture energies, U_s = G_c l t / 2 with t = l, MODEL.md §4);
+  thresholds follow from the fracture energies, U_s = G_c l t / 2 with t = l, docs/model.md §4);
 - dt safety 0.5 and 0.9 of the bound;
 - an absorbing right end instead of the trap;
 - friction off;
@@ -51,7 +51,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def base_sets(args) -> tuple[list[str], float]:
     """The config and --set arguments shared by every variant, and the trap length."""
-    c_l = 7220.0  # MODEL.md §9, plane stress
+    c_l = 7220.0  # docs/model.md §9, plane stress
     if args.quick:
         config, length = ROOT / "configs" / "small.toml", 150e-6
         sets = [f"run.duration_s={args.duration:g}"]

@@ -24,7 +24,7 @@ NU = E / (2 * G) - 1
 C_L = math.sqrt(E / (1 - NU * NU) / RHO)  # plane stress: (λ + 2μ) = E / (1 − ν²)
 
 # A dense single crystal under a 100 m/s piston: one elastic front at c_L carrying
-# σxx = −ρ c_L v_p (MODEL.md §6, §9); narrow (12 rows) so it runs in a second or two.
+# σxx = −ρ c_L v_p (docs/model.md §6, §9); narrow (12 rows) so it runs in a second or two.
 PISTON = [
     "lattice.length_m=300e-6",
     "lattice.width_m=10e-6",
@@ -150,6 +150,11 @@ def test_analysis_directory_contract(flyer_runs):
         "sfs_speed_m_s",
     ):
         assert k in waves
+    # what is measured on a grid is written on it: 0.0005, not 0.0004999999999999998
+    on_grid = [summary[k] for k in ("shield_boundary_x_m", "collapse_rise_end_x_m")]
+    on_grid += [waves[k] for k in ("sfs_final_x0_m", "sfs_max_x0_m", "sfs_stop_x0_m")]
+    for v in on_grid:
+        assert v is None or v == round(v, 8)
     voids = pd.read_csv(a / "voids.csv")
     assert len(voids) == summary["n_voids"] and voids.collapsed.sum() == summary["n_collapsed"]
     cracks = pd.read_csv(a / "cracks.csv")
@@ -171,6 +176,14 @@ def test_comparison_of_runs(flyer_runs):
     assert list(table["voids.porosity"]) == [0.05, 0.093]
     assert "seed" not in table.columns  # equal in both runs
     assert (cmp_dir / "comparison.png").is_file() and (cmp_dir / "collapse_ratio.png").is_file()
+
+
+def test_grid_values_are_written_on_the_grid():
+    from lsmshock.workflows.analyze import on_grid
+
+    assert on_grid(0.0004999999999999998, 5e-5) == 0.0005
+    assert on_grid(3 * 25e-6, 25e-6) == 7.5e-05 and repr(on_grid(3 * 25e-6, 25e-6)) == "7.5e-05"
+    assert on_grid(None, 1e-5) is None and on_grid(float("nan"), 1e-5) is None
 
 
 def test_analyze_refuses_bad_input(piston_run, tmp_path):

@@ -134,3 +134,17 @@ def test_config_reference_lists_every_section():
         "voids.explicit[].diameter_m",
     ):
         assert f"`{key}`" in r.output
+
+
+def test_every_help_names_a_docs_page_that_exists():
+    import re
+
+    commands = [[], ["build-sample"], ["run"], ["analyze"], ["validate"], ["config", "show"],
+                ["config", "reference"]]  # fmt: skip
+    for cmd in commands:
+        r = runner.invoke(app, [*cmd, "--help"])
+        assert r.exit_code == 0, cmd
+        pages = re.findall(r"docs/[\w-]+\.md", r.output.replace("\n  ", " "))
+        assert pages, f"{cmd}: no docs page named"
+        for page in pages:
+            assert (ROOT / page).is_file(), f"{cmd}: {page} does not exist"

@@ -17,6 +17,7 @@ from lsmshock.cli import app
 from lsmshock.config import load_config
 from lsmshock.io.frames_h5 import frame_count, read_frame
 from lsmshock.io.outdir import prepare_dir
+from lsmshock.io.run_dir import RUN_FILES
 from lsmshock.observables import SERIES_COLUMNS
 from lsmshock.workflows.run import run_directory
 from lsmshock.workflows.sample_dir import write_sample_dir
@@ -55,17 +56,7 @@ def reference_run(tmp_path_factory):
 def test_run_directory_contract(reference_run):
     out, result = reference_run
     assert result.status == "completed" and result.exit_code == 0
-    for name in (
-        "config.toml",
-        "sample.h5",
-        "sample.json",
-        "frames.h5",
-        "frames.xdmf",
-        "series.csv",
-        "run.json",
-        "log.txt",
-        "checkpoint.npz",
-    ):
+    for name in set(RUN_FILES) - {"sample.png"}:  # run_in builds the sample unplotted
         assert (out / name).is_file(), name
     info = json.loads((out / "run.json").read_text())
     for key in (
@@ -192,10 +183,41 @@ TOLERANCE = {
 REAR_VELOCITY_ABS = 1e-3  # m/s, of a rear surface moving at ~260 m/s
 
 
+#: |p / p0 − 1| at 30 ns, p0 the flyer's momentum: the seed law's momentum drift after
+#: surface breaks (tests/physics/test_tripwires.py), measured +2.008e-2; bounded a little
+#: above, so that a change which makes it larger cannot be recorded into the golden
+MOMENTUM_DRIFT_AT_MOST = 2.1e-2
+
+
+def flyer_momentum(out: Path) -> float:
+    """The flyer's momentum at impact from the sample alone: flyer particles x m x v_f,
+    m = ρ (√3/2) l² t."""
+    import numpy as np
+
+    from lsmshock.io.sample_h5 import read_sample
+    from lsmshock.sample.lattice import REGION_FLYER
+
+    cfg = load_config(out / "config.toml")
+    s = read_sample(out / "sample.h5")
+    m = cfg.material.density_kg_m3 * np.sqrt(3) / 2 * s.spacing_m**2 * s.thickness_m
+    return float(np.sum(s.region == REGION_FLYER)) * m * cfg.loading.velocity_m_s
+
+
 def test_small_regression_run(tmp_path):
+    """configs/small.toml for 30 ns against tests/cli/golden/small_regression.json, and
+    its momentum against the flyer's, which no golden can move. With
+    LSMSHOCK_WRITE_GOLDEN set the golden is rewritten from this run, once the momentum
+    check has passed, and the test is skipped: it then compares nothing."""
     got = regression_figures(tmp_path / "run")
+    p0 = flyer_momentum(tmp_path / "run")
+    with (tmp_path / "run" / "series.csv").open() as fh:
+        first = next(csv.DictReader(fh))
+    assert float(first["momentum_x_kg_m_s"]) == pytest.approx(p0, rel=1e-12)
+    drift = got["momentum_x_kg_m_s"] / p0 - 1
+    assert abs(drift) < MOMENTUM_DRIFT_AT_MOST, f"p / p0 - 1 = {drift:.4g}"
     if os.environ.get("LSMSHOCK_WRITE_GOLDEN"):
         GOLDEN.write_text(json.dumps(got, indent=2) + "\n")
+        pytest.skip(f"wrote {GOLDEN.name}; rerun without LSMSHOCK_WRITE_GOLDEN to compare")
     want = json.loads(GOLDEN.read_text())
     assert got["step"] == want["step"]
     for key, rel in TOLERANCE.items():

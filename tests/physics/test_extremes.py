@@ -1,6 +1,6 @@
 """Numerical stability at the extremes (issue 6, item 2): the time step at and beyond the
 stability limit, impact velocities from 1 to 3000 m/s, degenerate geometries, a long
-elastic run (MODEL.md §5-§7).
+elastic run (docs/model.md §5-§7).
 
 Each test states the physics it holds the solver to. The figures quoted in the comments
 were measured on this repository (plane stress, E = 250 GPa, G = 104 GPa, ρ = 5000, l =
@@ -36,7 +36,7 @@ from lsmshock.workflows.sample_dir import write_sample_dir
 STRIP = ("lattice.length_m=40e-6", "lattice.width_m=6.9e-6", "grains.enabled=false")
 FLYER = ("loading.kind=flyer", "loading.flyer_thickness_m=15e-6")
 #: 12 x 12 µm dense piston scene (168 particles) whose dynamical matrix is small enough to
-#: diagonalise: the true critical time step is measured on it, not taken from MODEL.md.
+#: diagonalise: the true critical time step is measured on it, not taken from docs/model.md.
 CRITICAL_SCENE = (
     "lattice.length_m=12e-6",
     "lattice.width_m=10.4e-6",
@@ -53,7 +53,7 @@ CREATED_AT_MOST = 2e-3
 def one_thread():
     """These scenes hold a few hundred particles: on one thread they step 10-20x faster
     than on two (each kernel's parallel region costs more than its work, worse on a busy
-    machine). Results do not depend on the thread count (tests/test_run.py)."""
+    machine). Results do not depend on the thread count (tests/cli/test_run.py)."""
     before = numba.get_num_threads()
     numba.set_num_threads(1)
     yield
@@ -151,7 +151,7 @@ def bound_of(*sets: str) -> float:
 
 
 def test_dt_at_0p9_of_the_bound_runs_and_conserves_energy(tmp_path):
-    """Physics: velocity Verlet at 0.9 x the bound min_i √(2 m / Σ_j ‖k_ij‖) (MODEL.md §7)
+    """Physics: velocity Verlet at 0.9 x the bound min_i √(2 m / Σ_j ‖k_ij‖) (docs/model.md §7)
     is stable (`lsmshock run` completes, exit 0) and an elastic piston run conserves
     energy: the piston's work ends up as kinetic + elastic energy, to Verlet's
     shadow-energy offset, which is second order in Δt. Measured over the same 5.0 ns:
@@ -194,7 +194,7 @@ def test_dt_at_1p1_of_the_bound_is_refused_naming_the_bound():
 
 
 def test_the_bound_is_below_the_true_critical_dt(critical_dt):
-    """Physics (MODEL.md §7): the lattice's highest frequency ω_max = 1.66e10 rad/s gives
+    """Physics (docs/model.md §7): the lattice's highest frequency ω_max = 1.66e10 rad/s gives
     Δt_crit = 2/ω_max ≈ 120 ps; the Gershgorin-type bound (86 ps) lies below it (measured
     ratio 1.40), so a dt the config accepts is always stable at rest."""
     bound = bound_of(*CRITICAL_SCENE)
@@ -252,7 +252,7 @@ def test_dt_above_the_true_limit_with_fracture_is_not_silent(tmp_path, bound_lif
 
 # ---------------------------------------------------------------------------- velocities
 def plateau_strain(kind: str, v: float, c_l: float) -> float:
-    """Uniaxial strain behind the elastic front (MODEL.md §6): u_p / c_L, u_p = v_p for a
+    """Uniaxial strain behind the elastic front (docs/model.md §6): u_p / c_L, u_p = v_p for a
     piston, v_f / 2 for a flyer of the same material."""
     return (v if kind == "piston" else v / 2) / c_l
 
@@ -264,7 +264,7 @@ def test_elastic_impact_from_1_to_3000_m_s(kind, v):
     to another than the front's compression allows, and energy is accounted for.
 
     The closest pair is a bond along x at the front, compressed to the plateau strain ε
-    times the front's overshoot (MODEL.md §7: ~27 %): measured 1 - d_min/l = 1.262 ε
+    times the front's overshoot (docs/model.md §7: ~27 %): measured 1 - d_min/l = 1.262 ε
     (piston, at every v) and 1.38-1.42 ε (flyer: the contact interface rings harder);
     d_min = 0.9998, 0.9983, 0.9825, 0.9476, 0.8253, 0.4758 l (piston, 1 ... 3000 m/s;
     ε = 0.42 at 3000 m/s) and 0.9999 ... 0.7058 l (flyer). Asserted: ε ≤ 1 - d_min/l ≤
@@ -307,7 +307,7 @@ def test_contact_energy_error_converges_with_dt(name):
 @pytest.mark.parametrize("v", [300.0, 1000.0, 3000.0])
 def test_fracturing_impact_up_to_3000_m_s(kind, v):
     """Physics: a shock that shatters the lattice (default fracture energies; above ~270
-    m/s a dense piston run breaks its ±60° bonds in shear, MODEL.md §4) stays finite,
+    m/s a dense piston run breaks its ±60° bonds in shear, docs/model.md §4) stays finite,
     particles never pass through each other (contact kn (l - r) keeps them apart:
     measured d_min = 0.9500, 0.8324, 0.4935 l (piston, 300, 1000, 3000 m/s), 0.9705,
     0.9045, 0.7039 l (flyer); the elastic estimate at 3000 m/s is 1 - 1.26 ε = 0.48 l
@@ -339,7 +339,7 @@ VOID_SCENE = (
 PASS_THROUGH = pytest.mark.xfail(
     strict=True,
     reason="particles pass through each other where a void collapses at 3000 m/s: neither "
-    "the bond law (linear in the displacement, MODEL.md §3a) nor the contact f = kn (l - r) "
+    "the bond law (linear in the displacement, docs/model.md §3a) nor the contact f = kn (l - r) "
     "(at most kn l, at r = 0) has a hard core; measured d_min = 0.116 l (fracturing) and "
     "0.0125 l (elastic) with one lattice-neighbour pair inverted (r . n_k < 0); in a "
     "9.3 % porous strip a sample particle comes to 0.026 l of a piston particle",
@@ -430,9 +430,10 @@ NEWTON_AFTER_SURFACE_BREAKS = pytest.mark.xfail(
     "element breaks: surface blocks are non-symmetric (K_ji = K_ij^T != K_ij) and their "
     "antisymmetric parts cancel only while the element's three bonds are all intact "
     "(tri_mask is fixed at the start), so each break leaves a net internal force; "
-    "momentum - impulse = +0.54 % (one void) and +1.6 % (40 % porosity) after 300 "
+    "momentum - impulse = +0.62 % (one void) and +1.73 % (40 % porosity) after 300 "
     "steps at 300 m/s, 0 to rounding in the same runs without fracture; 9 broken bonds "
-    "of a 9.3 % porous sample at 30 m/s already give +1.8 % (stability_extremes.py)",
+    "of a 9.3 % porous sample at 30 m/s already give +1.8 % (stability_extremes.py); "
+    "tests/physics/test_tripwires.py bounds how large it may be",
 )
 
 
@@ -504,8 +505,8 @@ ENERGY_AFTER_SURFACE_BREAKS = pytest.mark.xfail(
     "(2) the net forces that incomplete surface elements leave (see the Newton tests) "
     "do work on every later step (-2.4e-2 of -2.8e-2 accrues on steps without a break "
     "at 9.3 % porosity, 30 m/s, friction 0). At 40 % porosity, 300 m/s: "
-    "unaccounted_energy_j = -7.6e-2 of the input (-6.3e-2 at dt / 4: not integration "
-    "error)",
+    "unaccounted_energy_j = -7.85e-2 of the input (-6.3e-2 at dt / 4: not integration "
+    "error; tests/physics/test_tripwires.py bounds it)",
 )
 
 

@@ -1,5 +1,5 @@
 """Physics of the solver, stated as tests: wave speeds, Hugoniot stress, energy,
-momentum, the fracture criterion, the static modulus (MODEL.md §3, §4, §6, §7, §9)."""
+momentum, the fracture criterion, the static modulus (docs/model.md §3, §4, §6, §7, §9)."""
 
 from __future__ import annotations
 
@@ -82,15 +82,19 @@ def test_shear_wave_speed():
 
 
 def test_elastic_energy_balance_and_momentum():
+    """The piston's work is the kinetic + elastic energy to Verlet's shadow-energy offset:
+    measured (KE + elastic) / work − 1 = 2.2e-5, 1.1e-5, 7.4e-6, 5.5e-6 at steps 400-1600
+    (dt 0.2 x the bound; asserted below 1e-4), and the momentum is the piston's impulse to
+    rounding (measured 3e-15; asserted 1e-12)."""
     sim, _ = piston_sim()
     for _ in range(4):
         sim.advance(400)
         d = sim.diagnostics()
         work = d["work_done_j"]
         assert work > 0
-        assert d["kinetic_energy_j"] + d["elastic_energy_j"] == pytest.approx(work, rel=5e-3)
+        assert d["kinetic_energy_j"] + d["elastic_energy_j"] == pytest.approx(work, rel=1e-4)
         assert d["momentum_x_kg_m_s"] == pytest.approx(
-            sim.state.accumulator("impulse_x_n_s"), rel=1e-6
+            sim.state.accumulator("impulse_x_n_s"), rel=1e-12
         )
 
 
@@ -171,10 +175,12 @@ def test_static_youngs_modulus_in_tension_and_compression(plane, strain):
     assert np.sign(r["reaction_n"]) == np.sign(strain)
 
 
-def test_virial_stress_of_the_seed_network_under_uniaxial_strain():
-    """σ_xx of the bond virial is the FE stress (λ + 2μ) ε, but σ_yy is (λ + μ)/2 ε, not
-    λ ε: the FE forces split into bond forces non-uniquely (statics.py). Pinned here so a
-    change of the stress measure is seen."""
+def test_stress_of_the_seed_network_under_uniaxial_strain():
+    """The seed law's stress (observables.stress: the element stress of the intact
+    triangles, element_stress.py) is the FE stress, σ = ((λ + 2μ) ε, λ ε, 0), averaged
+    over the strip including its end columns; the bond virial alone gave σ_yy = (λ + μ)/2
+    ε (tests/physics/test_stress.py). Pinned here so a change of the stress measure is
+    seen."""
     cfg = load_config(
         None, ["lattice.length_m=40e-6", "lattice.width_m=20e-6", "grains.enabled=false"]
     )
@@ -185,7 +191,7 @@ def test_virial_stress_of_the_seed_network_under_uniaxial_strain():
     s = sim.stress()[(x > 5e-6) & (x < 35e-6)].mean(axis=0)
     lam, mu = lame(250e9, 104e9, "stress")
     assert s[0] == pytest.approx((lam + 2 * mu) * eps, rel=2e-3)
-    assert s[1] == pytest.approx((lam + mu) / 2 * eps, rel=2e-3)
+    assert s[1] == pytest.approx(lam * eps, rel=2e-3)
     assert abs(s[2]) < 1e-9 * abs(s[0])
 
 
@@ -197,7 +203,7 @@ def test_requested_dt_above_the_bound_is_refused():
 
 def test_dt_beyond_the_true_limit_is_caught_as_blowup():
     at_bound, _ = piston_sim()
-    # past omega_max dt = 2 (MODEL.md §7: ~120 ps)
+    # past omega_max dt = 2 (docs/model.md §7: ~120 ps)
     sim = Simulation(at_bound.sample, at_bound.cfg, dt_s=2.0 * at_bound.dt_bound_s)
     for _ in range(40):
         sim.advance(10)

@@ -2,7 +2,7 @@
 plate along x, pushed by the stress p, M dV/dt = p W t + F_x (lsmshock/loading.py).
 
 In a linear-elastic strip the plate settles at u_p = p / (ρ c_L) and launches σxx = p,
-the state a velocity piston at that u_p launches (MODEL.md §6). What differs is the
+the state a velocity piston at that u_p launches (docs/model.md §6). What differs is the
 impulse: the plate gives p W t τ whatever the face does, where a velocity piston gives
 what the face resists with, much less when the face gives way (a void behind it).
 """
@@ -91,7 +91,12 @@ def test_the_plate_settles_at_p_over_rho_c_l_and_launches_sigma_p(strip):
     assert np.median(s[inside]) == pytest.approx(p, rel=0.03)
     above = x[s > 0.5 * p]
     assert above.max() - above.min() == pytest.approx(c_l * TAU_S, abs=8e-6)
-    assert np.abs(s[x < tail - 10e-6]).max() < 0.05 * p  # unloaded behind
+    # unloaded behind, but for the lattice's trailing ringing: its largest 2 um bin reads
+    # 5.14 % of p in the element stress (observables.stress), 4.94 % in the bond virial
+    # used before 2026-12-22 (the same field; rms 1.49 % and 1.40 %); its mean is ~0
+    behind = s[x < tail - 10e-6]
+    assert np.abs(behind).max() < 0.06 * p
+    assert abs(behind.mean()) < 0.01 * p
 
 
 def test_it_is_the_velocity_pistons_pulse_in_an_elastic_strip(strip):
@@ -100,6 +105,7 @@ def test_it_is_the_velocity_pistons_pulse_in_an_elastic_strip(strip):
     sim, _, _ = strip
     piston = _piston(STRIP, U_P)
     piston.advance(sim.step)
+    assert piston.broken_counts()[0] == 0  # U_P: no bond breaks
     p = _pressure_pa()
     area = sim.sample.width_m * sim.sample.thickness_m
     assert piston.state.accumulator("impulse_x_n_s") / area == pytest.approx(p * TAU_S, rel=0.01)
@@ -112,6 +118,7 @@ def test_the_momentum_is_the_applied_impulse_and_the_energy_balances(strip):
     """Σ m v = p W t min(t, τ) to rounding (internal forces cancel, the kicks give the
     push exactly), and the energy balance holds through the release."""
     sim, rows, _ = strip
+    assert all(r["broken_bonds"] == 0 for r in rows)  # U_P: no bond breaks
     push = _pressure_pa() * sim.sample.width_m * sim.sample.thickness_m
     for r in rows:
         pushed_s = min(r["step"], sim.drive.release_step) * sim.dt_s
@@ -122,7 +129,7 @@ def test_the_momentum_is_the_applied_impulse_and_the_energy_balances(strip):
 
 def test_the_impulse_does_not_depend_on_the_face():
     """A void 3 um behind the face: the plate still gives p W t τ (to the 1 % that the
-    seed springs' fracture lets momentum drift, MODEL.md §3a), while a velocity piston
+    seed springs' fracture lets momentum drift, docs/model.md §3a), while a velocity piston
     at the same u_p gives what the thin, breaking ligament resists with (the control:
     under half)."""
     p, tau = 3 * _pressure_pa(), 20e-9  # 5.4 GPa: the face shatters

@@ -1,6 +1,6 @@
 """A square pulse: the piston driven at v_p for τ, then released (``loading.pulse_duration_s``).
 
-In a linear-elastic strip the piston launches σxx = ρ c_L v_p (MODEL.md §6); once it goes
+In a linear-elastic strip the piston launches σxx = ρ c_L v_p (docs/model.md §6); once it goes
 free the face unloads, so the sample carries a pulse c_L τ long with the unloaded state
 behind it. A flyer of the same material at v_f = 2 v_p, d_f = c_L τ / 2 thick, gives the
 same pulse (u_p = v_f / 2 by symmetry, the flyer's rear release reaches the face after
@@ -88,6 +88,7 @@ def test_a_sustained_piston_keeps_the_face_loaded():
     so the assertion on the unloaded state above can fail."""
     sim = _piston(0.0)
     sim.advance(round(T_END_S / sim.dt_s))
+    assert sim.broken_counts()[0] == 0  # V_P: no bond breaks
     c_l, _ = wave_speeds(sim.cfg)
     plateau = sim.cfg.material.density_kg_m3 * c_l * V_P
     x, s = _compression(sim)
@@ -108,6 +109,7 @@ def test_the_square_pulse_is_a_same_material_flyer_pulse(pulse):
     )
     flyer = Simulation(build_sample(cfg)[0], cfg)
     flyer.advance(round(sim.time_s / flyer.dt_s))
+    assert flyer.broken_counts()[0] == 0  # 2 V_P on a flyer of the same material: u_p = V_P
     plateau = cfg.material.density_kg_m3 * c_l * V_P
     x, s_pulse = _compression(sim)
     _, s_flyer = _compression(flyer)
@@ -121,6 +123,7 @@ def test_the_square_pulse_is_a_same_material_flyer_pulse(pulse):
 
 def test_the_release_keeps_the_energy_balance_and_the_momentum(pulse):
     sim, rows = pulse
+    assert all(r["broken_bonds"] == 0 for r in rows)  # V_P: no bond breaks
     put_in = rows[-1]["work_done_j"] + rows[-1]["initial_kinetic_energy_j"]
     for r in rows:
         assert abs(r["unaccounted_energy_j"]) < 2e-3 * put_in

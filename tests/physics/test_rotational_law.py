@@ -1,4 +1,4 @@
-"""Physics of the rotational spring law (MODEL.md §3b), stated as tests: the static
+"""Physics of the rotational spring law (docs/model.md §3b), stated as tests: the static
 moduli, the wave speeds and the Hugoniot stress of the continuum it is calibrated to;
 momentum, angular momentum and energy through fracture; the stability bound."""
 
@@ -242,15 +242,20 @@ def test_the_stress_is_the_continuums_under_homogeneous_strain(kind, capsys):
             assert worst < 5e-3
 
 
-@pytest.mark.parametrize("law,onset_gpa", [("seed", 9.88), ("rotational", 4.94)])
-def test_break_onset_under_uniaxial_compression(law, onset_gpa, capsys):
-    """MODEL.md §4: under uniaxial strain the ±60° bonds take δs = (√3/4) l ε and the
+@pytest.mark.parametrize(
+    "law,weight,onset_gpa",
+    [("seed", 0.25, 9.88), ("rotational", 0.25, 9.88), ("rotational", 1.0, 4.94)],
+)
+def test_break_onset_under_uniaxial_compression(law, weight, onset_gpa, capsys):
+    """docs/model.md §4: under uniaxial strain the ±60° bonds take δs = (√3/4) l ε and the
     compressed normal energy does not count, so the first bonds break at
-    ε_c = (4 / (√3 l)) √(2 U_s / ks), σ_c = (λ + 2μ) ε_c: 9.9 GPa for the seed law and
-    half that, 4.9 GPa, for the rotational law (ks 4x) at G_c = 4 J/m² (U_s = 2e-12 J).
-    Checked with each law's own kernel on a dense periodic lattice compressed
-    homogeneously: no interior bond breaks at 0.99 ε_c, only inclined ones at 1.01 ε_c.
-    This is why one U_s is not one material across the laws."""
+    ε_c = (4 / (√3 l)) √(2 U_s / k), σ_c = (λ + 2μ) ε_c, with k the shear stiffness the
+    criterion weighs: the seed law's ks, 9.9 GPa at G_c = 4 J/m² (U_s = 2e-12 J); for
+    the rotational law w ks (``model.break_shear_weight``): at the default w = 1/4,
+    ks / 4 = ks_seed and the same 9.9 GPa (the calibration: one U_s, one material); at
+    w = 1 half of it, 4.9 GPa. Checked with each law's own kernel on a dense periodic
+    lattice compressed homogeneously: no interior bond breaks at 0.99 ε_c, only inclined
+    ones at 1.01 ε_c."""
     from lsmshock.kernels.bonds import bond_forces
     from lsmshock.kernels.rotational import rotational_forces
     from lsmshock.springs import interior_constants, lame, rotational_constants
@@ -258,7 +263,7 @@ def test_break_onset_under_uniaxial_compression(law, onset_gpa, capsys):
     cfg = load_config(
         None,
         ["lattice.length_m=20e-6", "lattice.width_m=12e-6", "grains.enabled=false",
-         "voids.porosity=0", f"model.law={law}"],
+         "voids.porosity=0", f"model.law={law}", f"model.break_shear_weight={weight}"],
     )  # fmt: skip
     sim = Simulation(build_sample(cfg)[0], cfg)
     net, m = sim.net, cfg.material
@@ -266,6 +271,9 @@ def test_break_onset_under_uniaxial_compression(law, onset_gpa, capsys):
     u_s = cfg.fracture.grain_energy_j_m2 * l * t / 2
     consts = rotational_constants if law == "rotational" else interior_constants
     ks = consts(m.youngs_modulus_pa, m.shear_modulus_pa, t, "stress")[1]
+    if law == "rotational":
+        ks *= weight
+        assert net.spring_law.ks_break == pytest.approx(ks, rel=1e-15)
     eps_c = 4 / (math.sqrt(3) * l) * math.sqrt(2 * u_s / ks)
     lam, mu = lame(m.youngs_modulus_pa, m.shear_modulus_pa, "stress")
     sigma_c = (lam + 2 * mu) * eps_c

@@ -1,6 +1,6 @@
 """A short momentum trap that ends in the absorbing dashpot acts as a long trap.
 
-A trap (MODEL.md §6) takes over the pulse's momentum through a contact interface, which
+A trap (docs/model.md §6) takes over the pulse's momentum through a contact interface, which
 carries no tension, so the sample is left at rest. It works as long as nothing comes back
 from its far end: a free end reflects the pulse as tension, and once that tension reaches
 the interface the trap flies off and the rest of the pulse reflects into the sample as
@@ -24,13 +24,14 @@ from lsmshock.solver import Simulation
 
 SAMPLE_M = 60e-6
 FLYER_M = 20e-6  # the pulse is 2 x 20 um long in the sample
-V_F = 100.0  # m/s: ~1.8 GPa, no bond breaks
+V_F = 100.0  # m/s: ~1.8 GPa, no bond breaks in compression (tension from a free end does)
 DURATION_S = 40e-9  # the pulse has left the sample; the long trap's echo has not come back
 
 
-def run(trap_m: float, end: str) -> tuple[np.ndarray, np.ndarray, float]:
+def run(trap_m: float, end: str) -> tuple[np.ndarray, np.ndarray, float, int, int]:
     """Sample momentum (kg m/s) and the sample's mean |v_x| behind its rear face every
-    ns, and the trap's momentum at the end."""
+    ns, the trap's momentum at the end, and the particles of the sample and of the trap
+    that lost a bond."""
     cfg = load_config(
         None,
         [
@@ -54,7 +55,14 @@ def run(trap_m: float, end: str) -> tuple[np.ndarray, np.ndarray, float]:
         sim.advance(per_ns)
         momentum.append(sim.net.mass_kg * sim.state.v[sample, 0].sum())
         speed.append(np.abs(sim.state.v[sample, 0]).mean())
-    return np.array(momentum), np.array(speed), sim.net.mass_kg * sim.state.v[trap, 0].sum()
+    lost = (sim.net.intact0 & ~sim.state.intact) > 0
+    return (
+        np.array(momentum),
+        np.array(speed),
+        sim.net.mass_kg * sim.state.v[trap, 0].sum(),
+        int(np.count_nonzero(lost[sample])),
+        int(np.count_nonzero(lost[trap])),
+    )
 
 
 @pytest.fixture(scope="module")
@@ -68,8 +76,11 @@ def long_trap():
 
 
 def test_a_short_trap_with_the_dashpot_leaves_the_sample_as_a_long_trap_does(long_trap):
-    p_long, s_long, trap_p = long_trap
-    p, s, _ = run(10e-6, "absorbing")
+    p_long, s_long, trap_p, broken_long, _ = long_trap
+    p, s, _, broken_sample, broken_trap = run(10e-6, "absorbing")
+    # the pulse breaks no bond; the long trap's free end spalls it as the run ends (60
+    # bonds from 39.8 ns), in the trap, after the pulse has left the sample
+    assert broken_sample == broken_trap == 0 and broken_long == 0
     peak = np.abs(p_long).max()
     assert trap_p > 0.5 * peak  # the long trap took the pulse over
     assert np.abs(p - p_long).max() < 0.02 * peak
@@ -81,6 +92,7 @@ def test_a_short_trap_with_the_dashpot_leaves_the_sample_as_a_long_trap_does(lon
 def test_a_short_free_trap_flies_off_and_leaves_the_pulse_in_the_sample(long_trap):
     """The control: the same short trap with a free end lets part of the pulse reflect
     into the sample, so the comparison above can fail."""
-    p_long, s_long, _ = long_trap
-    _, s, _ = run(10e-6, "free")
+    p_long, s_long, _, _, _ = long_trap
+    _, s, _, broken_sample, _ = run(10e-6, "free")
     assert s[-1] > s_long[-1] + 0.1 * V_F
+    assert broken_sample > 0  # the pulse reflected as tension spalls the sample (13 ns)

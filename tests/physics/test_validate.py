@@ -86,11 +86,18 @@ def test_shear_wave_test_needs_a_transverse_piston():
         val.shear_wave_test(sample, cfg, mode)
 
 
+@pytest.mark.parametrize("law", ["seed", "rotational"])
 @pytest.mark.parametrize("plane", ["stress", "strain"])
-def test_periodic_static_test_of_a_dense_strip(plane):
-    """Uniaxial stress of the periodic strip: E (E / (1 − ν²) in plane strain) and ν,
-    the same in tension and compression; the strip contracts sideways."""
-    mode, cfg, sample = dense_strip(60e-6, 30e-6, f"model.plane={plane}")
+def test_periodic_static_test_of_a_dense_strip(plane, law):
+    """Uniaxial stress of the periodic strip under either spring law: E (E / (1 − ν²) in
+    plane strain) and ν, the same in tension and compression; the strip contracts
+    sideways (the rotational law's lateral strain comes through its wrap bonds). The
+    rotational strip is longer: its gripped end columns (x held, y and θ free) hold the
+    lateral contraction back near the grips, so the ν read from the whole period is 1.2 %
+    low at 60 µm, 0.6 % at 120 µm and 0.3 % at 200 µm (plane stress; E within 0.05 % at
+    every length), an end effect that falls as 1 / L."""
+    length = 200e-6 if law == "rotational" else 60e-6
+    mode, cfg, sample = dense_strip(length, 30e-6, f"model.plane={plane}", f"model.law={law}")
     r = val.static_youngs(sample, cfg, mode)
     e_ref, _ = val.in_plane_reference(cfg)
     nu_ref = NU0 if plane == "stress" else NU0 / (1 - NU0)
@@ -117,6 +124,37 @@ def test_load_bearing_keeps_a_dense_sample_and_cleans_a_porous_one():
     assert len(np.unique(corners)) == clean.n_particles  # every particle is in a triangle
     assert clean.porosity == pytest.approx(sample.porosity, abs=2e-3)
     assert clean.porosity >= sample.porosity
+    r = val.static_youngs(clean, cfg, val.QUICK)  # non-singular
+    assert np.isfinite(r["youngs_modulus_pa"]) and r["youngs_modulus_pa"] < 0.8 * E0
+
+
+def test_the_rotational_seam_coupling_lets_the_period_contract():
+    """Without the seam term (g = 0, k_ee = 1: the lateral strain of the period cannot
+    stretch the wrap bonds' images) the rotational strip cannot contract sideways and is
+    stiffer by ν²-order (constrained: E / (1 − ν²), +4 %); with it, E is the material's."""
+    from lsmshock import periodic_static as ps
+
+    mode, cfg, sample = dense_strip(200e-6, 30e-6, "model.law=rotational")
+    per = val.static_youngs(sample, cfg, mode)
+    assert per["youngs_tension_pa"] == pytest.approx(E0, rel=1e-3)
+    coupling = ps.seam_coupling
+    try:
+        ps.seam_coupling = lambda s, c, net: (np.zeros(3 * net.n), 1.0)
+        clamped = val.static_youngs(sample, cfg, mode)
+    finally:
+        ps.seam_coupling = coupling
+    assert clamped["poisson_ratio"] == pytest.approx(0.0, abs=1e-6)
+    assert clamped["youngs_tension_pa"] == pytest.approx(E0 / (1 - NU0**2), rel=5e-3)
+
+
+def test_load_bearing_under_the_rotational_law_keeps_bonded_particles():
+    """One bond holds a particle under the rotational law (stretch, shear and bending on
+    its three dofs): only particles with no path of bonds to the main body go."""
+    cfg = val.sample_config(val.QUICK, 0.1, ["model.law=rotational"])
+    sample, _ = build_sample(cfg)
+    clean, removed = val.load_bearing(sample, cfg)
+    deg = np.bincount(clean.bonds.ravel(), minlength=clean.n_particles)
+    assert deg.min() >= 1 and clean.n_particles == sample.n_particles - removed
     r = val.static_youngs(clean, cfg, val.QUICK)  # non-singular
     assert np.isfinite(r["youngs_modulus_pa"]) and r["youngs_modulus_pa"] < 0.8 * E0
 
@@ -165,7 +203,7 @@ def test_checks_pass_and_fail_where_they_should():
 # ------------------------------------------------------------------ the command
 @pytest.mark.slow
 def test_validate_quick(tmp_path):
-    """The quick validation holds every check (MODEL.md §9) and writes its files."""
+    """The quick validation holds every check (docs/model.md §9) and writes its files."""
     out = tmp_path / "v"
     r = runner.invoke(app, ["validate", "--quick", "--out", str(out), "--threads", "1"])
     assert r.exit_code == 0, r.output
@@ -204,10 +242,6 @@ def test_validate_bad_input_exits_2(tmp_path):
     (tmp_path / "b" / "x").write_text("")
     r = runner.invoke(app, ["validate", "--quick", "--out", str(tmp_path / "b")])
     assert r.exit_code == 2 and "--overwrite" in r.output
-    rot = ["--set", "model.law=rotational"]  # its static test is not written yet: refused
-    r = runner.invoke(app, ["validate", "--quick", "--out", str(tmp_path / "c"), *rot])
-    assert r.exit_code == 2 and "model.law" in r.output and "seed law only" in r.output
-    assert not (tmp_path / "c").exists()
     r = runner.invoke(app, ["validate", "--quick", "--out", str(tmp_path / "d"), "--threads", "99"])
     assert r.exit_code == 2 and "--threads 99" in r.output
 

@@ -1,4 +1,4 @@
-"""Wave profiles and front tracking on synthetic data of known answer (MODEL.md §6, §8).
+"""Wave profiles and front tracking on synthetic data of known answer (docs/model.md §6, §8).
 
 Frames as a run writes them: bins of 2 µm from −200 µm to 1600 µm (the sample spans
 [0, 1.6 mm]), one every 20 ns up to 800 ns. Elastic steps ring like a linear lattice
@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-import time
 
 import numpy as np
 import pytest
@@ -110,16 +109,30 @@ def test_wave_profile_area_average_and_particle_means():
     np.testing.assert_array_equal(p["n_particles"], [4, 2, 0])
 
 
-def test_wave_profile_is_fast_at_full_size():
+def test_wave_profile_at_full_size_is_the_histogram_of_its_particles():
+    """A full-size frame (760 000 particles, float32 as frames.h5 stores them): the
+    vectorised binning gives what np.histogram gives (no wall-clock bound: how fast it
+    runs is the benchmarks' business, not a test's)."""
     n = 760_000
     rng = np.random.default_rng(1)
     x = rng.uniform(0, 1.6e-3, n).astype(np.float32)
     stress = rng.normal(size=(n, 3)).astype(np.float32)
     velocity = rng.normal(size=(n, 2)).astype(np.float32)
-    t0 = time.perf_counter()
-    p = wave_profile(x, stress, velocity, rng.uniform(size=n), EDGES, 4e-4, 0.866e-12)
-    assert time.perf_counter() - t0 < 1.0  # ~40 ms here; a Python loop takes minutes
+    damage = rng.uniform(size=n)
+    w, a = 4e-4, 0.866e-12
+    p = wave_profile(x, stress, velocity, damage, EDGES, w, a)
+    xd = x.astype(np.float64)
+    count, _ = np.histogram(xd, EDGES)
     assert p["n_particles"].sum() == n
+    np.testing.assert_array_equal(p["n_particles"], count)
+    dx = np.diff(EDGES)
+    for key, col in (("sigma_xx_pa", 0), ("sigma_yy_pa", 1)):
+        total, _ = np.histogram(xd, EDGES, weights=stress[:, col].astype(np.float64))
+        np.testing.assert_allclose(p[key], total * a / (dx * w), rtol=1e-9, atol=1e-12)
+    inside = count > 0
+    for key, values in (("vx_m_s", velocity[:, 0]), ("damage", damage)):
+        total, _ = np.histogram(xd, EDGES, weights=values.astype(np.float64))
+        np.testing.assert_allclose(p[key][inside], total[inside] / count[inside], rtol=1e-9)
 
 
 # --- fronts -------------------------------------------------------------------------

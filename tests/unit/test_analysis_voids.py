@@ -238,7 +238,7 @@ def test_region_damage_means_and_mask():
 
 
 def test_collapse_transition_seen_from_the_rear():
-    """MODEL.md §8 literally: from the rear, where r_collapse first leaves 0 and where it
+    """docs/model.md §8 literally: from the rear, where r_collapse first leaves 0 and where it
     first reaches 1 (segments without voids skipped)."""
     edges = np.arange(0.0, 0.9e-3, 0.1e-3)  # 8 segments
     r = [1, 1, 0.8, 0.6, 0.4, 0.2, 0, 0]

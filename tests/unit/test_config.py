@@ -40,7 +40,7 @@ def test_shipped_configs_load(name):
 
 @pytest.mark.parametrize("name", ["pzt_0p5", "pzt_5", "pzt_9p3", "pzt_12"])
 def test_shipped_pulse_is_the_half_mm_same_material_flyers(name):
-    """u_p = v_f / 2 for 2 d_f / c_L (MODEL.md §6), v_f = 300 m/s, d_f = 0.5 mm: the
+    """u_p = v_f / 2 for 2 d_f / c_L (docs/model.md §6), v_f = 300 m/s, d_f = 0.5 mm: the
     config's comments and the README's Reproduction rows rest on these numbers."""
     from lsmshock.loading import wave_speeds
 
@@ -136,7 +136,7 @@ def test_schema_version_from_the_future(tmp_path):
 )
 def test_poisson_ratio_admissible_range(plane, G, ok):
     # nu <= 1/3 in plane stress (G >= 93.75 GPa for E = 250), nu <= 1/4 in plane strain
-    # (G >= 100 GPa): a lattice with ks >= 0 admits no more (MODEL.md §3).
+    # (G >= 100 GPa): a lattice with ks >= 0 admits no more (docs/model.md §3).
     sets = [f"model.plane={plane}", f"material.shear_modulus_pa={G}"]
     if ok:
         load_config(None, sets)
@@ -226,9 +226,10 @@ def test_resolved_config_round_trips(tmp_path):
     assert again == cfg and isinstance(again, Config)
 
 
-def test_readme_reference_is_generated_from_the_schema():
-    readme = (ROOT / "README.md").read_text()
+def test_config_reference_page_is_generated_from_the_schema():
+    readme = (ROOT / "docs" / "config-reference.md").read_text()
     begin, end = "<!-- config-reference:begin -->\n", "<!-- config-reference:end -->"
     assert begin in readme and end in readme
     section = readme.split(begin, 1)[1].split(end, 1)[0]
-    assert section == config_reference(), "README is stale: run scripts/update_readme.py"
+    stale = "docs/config-reference.md is stale: run scripts/update_config_reference.py"
+    assert section == config_reference(), stale

@@ -111,6 +111,32 @@ def test_profiles_degenerate(profiles):
     plots.profiles_figure(None, [])
 
 
+def test_profiles_robust_vx_trap_and_snapped_times(profiles):
+    """A debris spike (−670 m/s in one bin) does not set the vx axis and is counted; the
+    sample's rear face and the trap are marked; asked times that are no frame's say so."""
+    spiked = profiles.copy()
+    spiked.loc[spiked.index[5], "vx_m_s"] = -670.0
+    fig = plots.profiles_figure(spiked, [50e-9, 102e-9], sample_length_m=L, trap_x_m=(L, L + 2e-4))
+    lo, hi = fig.axes[2].get_ylim()
+    assert -100 < lo < 0 and 300 < hi < 400  # the 0-300 m/s signal fills the axis
+    assert any("1 outlier point(s) clipped" in t and "-670" in t for t in notes(fig))
+    labels = [ln.get_label() for ln in fig.axes[0].get_lines()]
+    assert "sample | trap (initial x)" in labels
+    assert any(p.get_label() == "trap" for p in fig.axes[0].patches)
+    title = fig.axes[0].get_title(loc="left")
+    assert "snapped" in title and "102 → 100" in title
+    fig = plots.profiles_figure(profiles, [50e-9, 100e-9], sample_length_m=L)
+    assert fig.axes[0].get_title(loc="left") == ""  # frame times asked: nothing snapped
+    assert not notes(fig)  # no outlier, nothing clipped
+    assert "sample rear face (initial x)" in [ln.get_label() for ln in fig.axes[0].get_lines()]
+
+
+def test_run_title_names_the_run(profiles):
+    fig = plots.profiles_figure(profiles, [1e-7])
+    plots.run_title(fig, "pzt_9p3")
+    assert fig.get_suptitle() == "pzt_9p3"
+
+
 def test_fronts_points_fits_and_vanish_point(fronts):
     fig = plots.fronts_figure(fronts, WAVES)
     ax = fig.axes[0]
@@ -131,6 +157,14 @@ def test_fronts_degenerate(fronts):
     plots.fronts_figure(nan, {"precursor_speed_m_s": None, "deformation_vanish_time_s": None})
     fig = plots.fronts_figure(fronts.iloc[0:0], None)
     assert "no fronts found" in notes(fig) and "no amplitudes" in notes(fig)
+
+
+def test_fronts_without_deformation_wave_draw_no_velocity_axis(fronts):
+    """An elastic run has no Hugoniot state: no empty 'Hugoniot particle velocity' axis."""
+    elastic = fronts.assign(deformation_x_m=np.nan, hugoniot_stress_pa=np.nan)
+    fig = plots.fronts_figure(elastic.assign(hugoniot_vx_m_s=np.nan), WAVES)
+    assert len(fig.axes) == 2
+    assert not any("particle velocity" in ax.get_ylabel() for ax in fig.axes)
 
 
 def collapse_table():

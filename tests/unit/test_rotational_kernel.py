@@ -1,5 +1,5 @@
 """The rotational spring law's kernels (kernels/rotational.py) against their NumPy twin
-(tests/reference.py), and the objectivity that is the reason for the law (MODEL.md §3b)."""
+(tests/reference.py), and the objectivity that is the reason for the law (docs/model.md §3b)."""
 
 from __future__ import annotations
 
@@ -58,7 +58,7 @@ def forces(net, state, thr2=None):
 
 
 def test_constants_are_the_energy_equivalent_ones():
-    """kn = kn_seed − ks_seed and ks = 4 ks_seed (MODEL.md §3b), the model material's
+    """kn = kn_seed − ks_seed and ks = 4 ks_seed (docs/model.md §3b), the model material's
     1.809e5 and 5.93e4 N/m."""
     kn, ks = rotational_constants(250e9, 104e9, 1e-6, "stress")
     kn_seed, ks_seed = interior_constants(250e9, 104e9, 1e-6, "stress")
@@ -105,8 +105,9 @@ def test_fracture_matches_the_twin_and_both_ends_agree():
         thr2[i, k] = thr2[j, (k + 3) % 6] = 2 * t
     f, m, intact, fracture = forces(net, st, thr2)
     f_ref, m_ref, _, broken, released = rotational_ref(
-        net.reference_m, st.u, st.theta, bonds, law.kn, law.ks, law.kb, l, net.width_m, thr
-    )
+        net.reference_m, st.u, st.theta, bonds, law.kn, law.ks, law.kb, l, net.width_m, thr,
+        law.ks_break,
+    )  # fmt: skip
     assert 0 < broken.sum() < len(bonds)
     held = bond_list(net, intact)
     assert {tuple(b) for b in held} == {

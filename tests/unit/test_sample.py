@@ -195,6 +195,31 @@ def test_thresholds_follow_read_shockley(porous_sample):
     assert 0.35 < frac_hagb < 0.65  # uniform orientations: P(theta >= 15 of 30) = 1/2
 
 
+def test_each_grain_boundary_bond_has_its_read_shockley_threshold(porous_sample):
+    """Bond by bond, written out again here (not through grains.read_shockley or
+    misorientation_deg): θ = the grains' orientation difference folded into [0°, 30°]
+    (orientations are modulo 60°, the lattice's symmetry), x = θ / θ_m, and
+    U = U_s − (U_s − U_s^HAGB) x (1 − ln x) below θ_m, U_s^HAGB from θ_m on; U_s = G_c l t / 2."""
+    s, cfg = porous_sample, small_config()
+    fr = cfg.fracture
+    l, t = s.spacing_m, s.thickness_m
+    u_grain, u_hagb = fr.grain_energy_j_m2 * l * t / 2, fr.gb_energy_j_m2 * l * t / 2
+    gi, gj = s.grain_id[s.bonds[:, 0]], s.grain_id[s.bonds[:, 1]]
+    gb = np.flatnonzero(gi != gj)
+    assert len(gb) > 100
+    for b in gb:
+        d = abs(float(s.grain_orientation_deg[gi[b]]) - float(s.grain_orientation_deg[gj[b]]))
+        d %= 60.0
+        theta = min(d, 60.0 - d)
+        x = theta / fr.gb_critical_angle_deg
+        f = 1.0 if x >= 1 else (x * (1 - math.log(x)) if x > 0 else 0.0)
+        want = u_grain - (u_grain - u_hagb) * f
+        assert s.bond_threshold_j[b] == pytest.approx(want, rel=1e-12, abs=0), (b, theta)
+        expected_class = BOND_HIGH_ANGLE_GB if x >= 1 else BOND_LOW_ANGLE_GB
+        assert s.bond_class[b] == expected_class, (b, theta)
+    assert np.all(s.bond_threshold_j[gi == gj] == u_grain)
+
+
 def test_read_shockley_shape():
     x = np.array([0.0, 0.25, 0.5, 1.0, 2.0])
     f = read_shockley(x)

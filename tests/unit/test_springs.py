@@ -27,7 +27,7 @@ def test_interior_blocks_are_the_closed_forms(plane, kn, ks):
     table = block_table(E, G, T, plane)
     knks = bond_frame_constants(table)
     kn_c, ks_c = interior_constants(E, G, T, plane)
-    if kn is not None:  # MODEL.md §3a quotes these for the model material
+    if kn is not None:  # docs/model.md §3a quotes these for the model material
         assert kn_c == pytest.approx(kn, rel=1e-3) and ks_c == pytest.approx(ks, rel=1e-3)
     n = directions()
     both = TRI_LEFT | TRI_RIGHT
