@@ -1,4 +1,8 @@
-"""Extended XYZ export of frames, for OVITO (which cannot read lsmshock's HDF5) and ASE.
+"""Extended XYZ export of frames, for OVITO (which cannot read lsmshock's HDF5).
+
+Not for ASE: ``ase.io.read`` takes ``species`` for chemical symbols and refuses
+"Sample", "Piston", ... (KeyError); the tests read the file with an independent
+parser instead (tests/cli/test_analysis_mini.py).
 
 A file holds one frame after another (OVITO reads a multi-frame file as a trajectory).
 Each frame is the particle count, a comment line of key=value pairs, and a line per
