@@ -292,6 +292,27 @@ class Output:
     series_interval_s: float = key(1e-9, "interval of series.csv rows", unit="s", gt=0)
     frame_interval_s: float = key(20e-9, "interval of frames.h5 snapshots", unit="s", gt=0)
     bond_forces: bool = key(False, "also store the per-slot bond forces in frames.h5")
+    velocity_resolution_m_s: float = key(
+        0.01,
+        "frames.h5 stores velocities to a multiple of the largest power of two at most "
+        "this (within half of it); angular velocities to this over l/2; 0: plain float32",
+        unit="m/s",
+        ge=0,
+    )
+    stress_resolution_pa: float = key(
+        1e4,
+        "frames.h5 stores stresses to a multiple of the largest power of two at most this "
+        "(within half of it); 0: plain float32",
+        unit="Pa",
+        ge=0,
+    )
+    rotation_resolution_rad: float = key(
+        1e-6,
+        "frames.h5 stores particle rotations (rotational law) to a multiple of the largest "
+        "power of two at most this; 0: plain float32",
+        unit="rad",
+        ge=0,
+    )
 
 
 @dataclass(frozen=True)

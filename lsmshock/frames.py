@@ -5,14 +5,14 @@ taken from a Simulation. ``lsmshock run`` writes these; ``analyze`` reads them.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from lsmshock import observables as obs
 from lsmshock.config import Config
-from lsmshock.io.frames_h5 import FieldSpec
+from lsmshock.io.frames_h5 import FieldSpec, quantum_at_most
 
 if TYPE_CHECKING:
     from lsmshock.solver import Simulation
@@ -64,11 +64,31 @@ OPTIONAL: dict[str, FrameField] = {
 }
 
 
+def resolutions(cfg: Config) -> dict[str, float]:
+    """The resolution each quantised field is stored to (its unit), from ``[output]``:
+    velocity and stress as set; ω at the velocity resolution over l/2 (a particle's rim
+    speed), θ at output.rotation_resolution_rad. Positions, damage and bond states are
+    stored as they are."""
+    o = cfg.output
+    return {
+        "velocity_m_s": o.velocity_resolution_m_s,
+        "stress_pa": o.stress_resolution_pa,
+        "rotation_rad": o.rotation_resolution_rad,
+        "angular_velocity_rad_s": o.velocity_resolution_m_s / (0.5 * cfg.lattice.spacing_m),
+    }
+
+
 def frame_fields(cfg: Config) -> dict[str, FrameField]:
-    """The fields a run of ``cfg`` writes, in order."""
+    """The fields a run of ``cfg`` writes, in order, each spec with its quantum
+    (io/frames_h5.py: the largest power of two within the field's resolution)."""
     out = dict(FIELDS)
     if cfg.model.law == "rotational":
         out |= SPIN
     if cfg.output.bond_forces:
         out["bond_force_n"] = OPTIONAL["bond_force_n"]
+    for name, resolution in resolutions(cfg).items():
+        if name in out:
+            field = out[name]
+            spec = replace(field.spec, quantum=quantum_at_most(resolution))
+            out[name] = replace(field, spec=spec)
     return out

@@ -9,7 +9,15 @@ Layout (format ``lsmshock.frames`` version 1; every dataset has a ``unit`` attri
     attrs: format, format_version, n_particles, n_frames, and the writer's extra attrs.
 
 Every dataset grows along the frame axis (maxshape None), one frame per chunk (the particle
-axis split so that a chunk holds at most CHUNK_BYTES), gzip level 1 + shuffle.  ``n_frames``
+axis split so that a chunk holds at most CHUNK_BYTES), gzip level 1 + shuffle.
+
+A field may be stored to a resolution: its FieldSpec's ``quantum`` q (a power of two, in
+the field's unit; the dataset's ``quantum`` attribute, 0 for none) rounds every value to
+the nearest multiple of q before the cast to the disk dtype, so the stored value is
+within q / 2 of the state's (or float32's own rounding, where that is coarser). The low
+mantissa bits it clears compress: velocity and stress, whose float32 mantissas are noise
+to gzip, take about half the bytes at the run's default resolutions (docs/performance.md,
+"Output size"). Readers see plain float32 values; nothing needs decoding.  ``n_frames``
 counts the COMPLETE frames: an append writes it last and then flushes, so a process killed
 after any append leaves a readable file whose first ``n_frames`` frames are whole.  A dataset
 may hold one frame more (the frame being written when the process died); readers ignore it
@@ -18,6 +26,7 @@ and ``FrameWriter(..., resume=True)`` cuts it off.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -44,6 +53,7 @@ class FieldSpec:
     components: int
     dtype: np.dtype | str = "f4"
     unit: str = "1"
+    quantum: float = 0.0  # stored to multiples of this (a power of two, in unit); 0: as is
 
     def __post_init__(self) -> None:
         if self.components < 1:
@@ -52,6 +62,16 @@ class FieldSpec:
         if dtype not in DISK_DTYPES:
             raise ValueError(f"disk dtype {dtype} not one of {[str(d) for d in DISK_DTYPES]}")
         object.__setattr__(self, "dtype", dtype)
+        q = float(self.quantum)
+        if q < 0 or not math.isfinite(q) or (q > 0 and math.frexp(q)[0] != 0.5):
+            raise ValueError(f"quantum must be 0 or a power of two, not {self.quantum!r}")
+        if q > 0 and dtype.kind != "f":
+            raise ValueError(f"a quantum needs a float disk dtype, not {dtype}")
+        object.__setattr__(self, "quantum", q)
+
+    def stored(self) -> FieldSpec:
+        """The spec without its quantum (what a file's layout must match on resume)."""
+        return FieldSpec(self.components, self.dtype, self.unit)
 
     def frame_shape(self, n: int) -> tuple[int, ...]:
         return (n,) if self.components == 1 else (n, self.components)
@@ -62,6 +82,22 @@ def _storage(n: int, spec: FieldSpec) -> dict:
     rows = max(1, min(n, CHUNK_BYTES // (spec.components * spec.dtype.itemsize)))
     chunks = (1, *spec.frame_shape(rows))
     return {"chunks": chunks, "compression": "gzip", "compression_opts": 1, "shuffle": True}
+
+
+def quantum_at_most(resolution: float) -> float:
+    """The largest power of two ≤ ``resolution`` (0 for 0): the quantum that keeps a field
+    within half the asked resolution."""
+    if resolution < 0 or not math.isfinite(resolution):
+        raise ValueError(f"a resolution must be finite and >= 0, not {resolution!r}")
+    return 0.0 if resolution == 0 else 2.0 ** math.floor(math.log2(resolution))
+
+
+def quantize(a: np.ndarray, q: float) -> np.ndarray:
+    """``a`` rounded to the nearest multiple of ``q`` (float64; ``q`` a power of two, so
+    the multiples are exact), or ``a`` itself for q = 0."""
+    if q == 0:
+        return a
+    return np.round(np.asarray(a, np.float64) / q) * q
 
 
 def _cast(name: str, a: np.ndarray, dtype: np.dtype) -> np.ndarray:
@@ -99,7 +135,8 @@ def specs_of(f: h5py.File) -> dict[str, FieldSpec]:
     for name, ds in f[GROUP].items():
         if name not in FRAME_SCALARS:
             components = 1 if ds.ndim == 2 else ds.shape[2]
-            out[name] = FieldSpec(components, ds.dtype, str(ds.attrs["unit"]))
+            quantum = float(ds.attrs.get("quantum", 0.0))
+            out[name] = FieldSpec(components, ds.dtype, str(ds.attrs["unit"]), quantum)
     return out
 
 
@@ -143,6 +180,7 @@ class FrameWriter:
                 name, (0, *shape), spec.dtype, maxshape=(None, *shape), **_storage(n, spec)
             )
             ds.attrs["unit"] = spec.unit
+            ds.attrs["quantum"] = spec.quantum
         for name, (dtype, unit) in FRAME_SCALARS.items():
             ds = g.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=(1024,))
             ds.attrs["unit"] = unit
@@ -152,8 +190,11 @@ class FrameWriter:
         f = self._file
         if (held := int(f.attrs["n_particles"])) != self.n_particles:
             raise ValueError(f"{self.path}: holds {held} particles, not {self.n_particles}")
-        if (on_disk := specs_of(f)) != self.fields:
+        on_disk = specs_of(f)
+        layout = {name: spec.stored() for name, spec in self.fields.items()}
+        if {name: spec.stored() for name, spec in on_disk.items()} != layout:
             raise ValueError(f"{self.path}: fields {on_disk} differ from {self.fields}")
+        self.fields = on_disk  # a resumed file keeps the resolution it was started with
         n = int(f.attrs["n_frames"])
         for ds in f[GROUP].values():
             if ds.shape[0] < n:
@@ -185,7 +226,7 @@ class FrameWriter:
             a = np.asarray(arrays[name])
             if a.shape != (want := spec.frame_shape(self.n_particles)):
                 raise ValueError(f"field {name!r}: shape {a.shape}, expected {want}")
-            data[name] = _cast(name, a, spec.dtype)
+            data[name] = _cast(name, quantize(a, spec.quantum), spec.dtype)
         data["time_s"], data["step"] = float(time_s), int(step)
         k, g = self._n, self._file[GROUP]
         for name, value in data.items():

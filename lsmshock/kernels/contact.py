@@ -420,8 +420,8 @@ def _slot_particle(
             rx = spacing * dirs[k, 0] + dx
             ry = spacing * dirs[k, 1] + dy
             r2 = rx * rx + ry * ry
-            wx, wy = relative_velocity(v, omega, i, j, rx, ry)
             if r2 < spacing * spacing and r2 > 0.0:
+                wx, wy = relative_velocity(v, omega, i, j, rx, ry)
                 if kt > 0.0:
                     px, py, pp, pe = _spring_slider(
                         rx, ry, wx, wy, kn, mu, spacing, stick, i, k, kt, dt, advance
@@ -441,6 +441,7 @@ def _slot_particle(
             elif advance and stick[i, k] != 0.0:
                 # the ends part: the spring lets go of what it held and of the step's work
                 s0 = stick[i, k]
+                wx, wy = relative_velocity(v, omega, i, j, rx, ry)
                 r = math.sqrt(r2)
                 step = (wy * rx - wx * ry) / r * dt
                 pw += 0.5 * (0.5 * kt * s0 * step + 0.5 * kt * s0 * s0) / dt

@@ -13,6 +13,10 @@ filling the void), or cross the whole periodic width, as the 0.5 % runs' damage 
 
     python scripts/studies/void_band.py                      # every variant, ~6 min here
     python scripts/studies/void_band.py --only default width_0.4mm --time 2.2e-7
+    python scripts/studies/void_band.py --set model.law=rotational --only default \
+        width_0.1mm width_0.4mm                              # the same under another law
+
+``--set`` goes on top of every variant (docs/rotational-law.md, "Both laws side by side").
 """
 
 from __future__ import annotations
@@ -45,7 +49,7 @@ VARIANTS = {
 }
 
 
-def scene(knobs: list[str]) -> Simulation:
+def scene(knobs: list[str], extra: list[str] = ()) -> Simulation:
     width = 2e-4
     sets = []
     for k in knobs:
@@ -62,6 +66,7 @@ def scene(knobs: list[str]) -> Simulation:
             "voids.porosity=0",
             f"voids.explicit=[{void}]",
             *sets,
+            *extra,
         ],
     )
     return Simulation(build_sample(cfg)[0], cfg)
@@ -87,11 +92,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--only", nargs="*", choices=list(VARIANTS), help="variants to run")
     ap.add_argument("--time", type=float, default=2.2e-7, help="time of the count (s)")
+    ap.add_argument("--set", dest="extra", action="append", default=[], metavar="KEY=VALUE")
     args = ap.parse_args()
     print(f"damage at {args.time * 1e9:.0f} ns; heavy = damage > 0.5, over the void's area")
+    if args.extra:
+        print("on top of every variant: " + " ".join(args.extra))
     print(f"{'variant':16s} {'heavy/void':>10s} {'far mean':>9s} {'mean':>7s} {'wall s':>7s}")
     for name in args.only or list(VARIANTS):
-        m = measure(scene(VARIANTS[name]), args.time)
+        m = measure(scene(VARIANTS[name], args.extra), args.time)
         print(
             f"{name:16s} {m['heavy_over_void']:10.1f} {m['mean_damage_far']:9.3f} "
             f"{m['mean_damage']:7.3f} {m['wall_s']:7.1f}",
