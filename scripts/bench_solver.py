@@ -50,6 +50,7 @@ from lsmshock.kernels import bonds as kb
 from lsmshock.kernels import contact as kc
 from lsmshock.kernels import fast_contact as fc
 from lsmshock.kernels import integrate as ki
+from lsmshock.kernels import rotational as kr
 from lsmshock.sample.build import build_sample
 from lsmshock.scenes import PARTICLES_PER_UM2, dense_config
 from lsmshock.solver import Simulation
@@ -129,7 +130,14 @@ def kernel_split(sim, scene: str, threads: int, step_s: float) -> dict:
     numba.set_num_threads(threads)
     st, stepper, b = sim.state.copy(), sim.stepper, sim.net.record
     p, law, pairs = st.particles, stepper.law, st.pairs
-    t = {"bond_forces": time_call(kb.bond_forces, p, b)}
+    springs = sim.net.spring_law
+    if springs.rotational:  # its bond kernel and the spin's kick-drift (kernels/rotational.py)
+        t = {"rotational_forces": time_call(kr.rotational_forces, p, b, springs, sim.dt_s)}
+        h_spin = 0.5 * sim.dt_s / springs.inertia
+        drive, ctl = stepper.drive.record(), stepper.control
+        t["spin_kick_drift"] = time_call(kr.spin_kick_drift, p, drive, 2 * h_spin, ctl, b.spacing)
+    else:
+        t = {"bond_forces": time_call(kb.bond_forces, p, b)}
     t["count_broken_slots"] = time_call(kb.count_broken_slots, b.intact0, st.intact)
     if len(pairs.cand):
         # a whole rebuild as the solver does it (candidates, skins, the fast split, the

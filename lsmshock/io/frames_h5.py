@@ -15,13 +15,15 @@ A field may be stored to a resolution: its FieldSpec's ``quantum`` q (a power of
 the field's unit; the dataset's ``quantum`` attribute, 0 for none) rounds every value to
 the nearest multiple of q before the cast to the disk dtype, so the stored value is
 within q / 2 of the state's (or float32's own rounding, where that is coarser). The low
-mantissa bits it clears compress: velocity and stress, whose float32 mantissas are noise
-to gzip, take about half the bytes at the run's default resolutions (docs/performance.md,
-"Output size"). Readers see plain float32 values; nothing needs decoding.  ``n_frames``
-counts the COMPLETE frames: an append writes it last and then flushes, so a process killed
-after any append leaves a readable file whose first ``n_frames`` frames are whole.  A dataset
-may hold one frame more (the frame being written when the process died); readers ignore it
-and ``FrameWriter(..., resume=True)`` cuts it off.
+mantissa bits it clears compress: velocities, stresses and rotations, whose float32
+mantissas are noise to gzip, take 0.40-0.64 of their plain bytes at the run's default
+resolutions, the whole file about two thirds (docs/performance.md, "Output size").
+Readers see plain float32 values; nothing needs decoding.
+
+``n_frames`` counts the COMPLETE frames: an append writes it last and then flushes, so a
+process killed after any append leaves a readable file whose first ``n_frames`` frames are
+whole.  A dataset may hold one frame more (the frame being written when the process died);
+readers ignore it and ``FrameWriter(..., resume=True)`` cuts it off.
 """
 
 from __future__ import annotations
