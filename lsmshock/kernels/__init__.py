@@ -47,12 +47,21 @@ def cache_is_warm() -> bool:
     return path.is_dir() and any(path.rglob("*.nbi"))
 
 
-def njit(parallel: bool = False, contract: bool = False):
+def njit(parallel: bool = False, contract: bool = False, inline: bool = False):
     """The project's jit decorator: cached, NumPy error model, optionally parallel.
 
     ``contract``: let LLVM fuse a * b + c into one FMA (``fastmath={"contract"}``, no
     other fast-math licence). Still deterministic and the same for any thread count; the
     results move in the last bit. Used by the bond kernel (6 % faster there).
+
+    ``inline``: Numba inlines the function's IR into every kernel that calls it
+    (``inline="always"``), for helpers called per bond, pair or particle inside a
+    parallel loop. A helper compiled as a separate function and handed arrays costs
+    a call and the arrays' reference counting each time: the contacts of broken bonds
+    ran 1.9x slower through one such helper (docs/performance.md "Helpers inlined").
+    The arithmetic is the same, so are the results, bit for bit.
     """
     extra = {"fastmath": {"contract"}} if contract else {}
+    if inline:
+        extra["inline"] = "always"
     return numba.njit(parallel=parallel, **JIT, **extra)

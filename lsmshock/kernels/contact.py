@@ -33,7 +33,7 @@ from numba import prange
 from lsmshock.kernels import njit
 
 
-@njit()
+@njit(inline=True)
 def pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing):
     """The contact law for one pair closer than l: force on i (px, py) for r = x_j − x_i
     and w = v_j − v_i, with the friction power (W) and contact energy (J) of the pair."""
@@ -57,7 +57,7 @@ def pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing):
     return px, py, power, 0.5 * kn * (spacing - r) ** 2
 
 
-@njit()
+@njit(inline=True)
 def relative_velocity(v, omega, i, j, rx, ry):
     """w = v_j − v_i, plus ½ (ω_i + ω_j) (r_y, −r_x) under the rotational law (``omega``
     of size n; size 0: no spin): the relative velocity of the contact points at ± r/2."""
@@ -189,7 +189,7 @@ def _search_all(xy, cand, reach, cell, start, nx, ny, xs, ys, rs, js, width, ids
     return count
 
 
-@njit()
+@njit(inline=True)
 def _search(a, xy, cand, reach, cell, start, nx, ny, xs, ys, rs, js, width, ids, nbr, table):
     """Partners of candidate ``a`` into ``table[a]``; returns how many (those past the
     table's width are counted, not written). ``xs, ys, rs, js``:
@@ -399,7 +399,7 @@ def slot_contacts(p, b, law, slots, virial, want_virial, dt, advance):
     return total
 
 
-@njit()
+@njit(inline=True)
 def _slot_particle(
     i, lost, u, v, omega, nbr, dirs, kn, mu, c_cap, spacing, virial, want_virial, stick, kt,
     dt, advance,
@@ -449,7 +449,7 @@ def _slot_particle(
     return fx, fy, mz, pw, en
 
 
-@njit()
+@njit(inline=True)
 def _spring_slider(rx, ry, wx, wy, kn, mu, spacing, stick, i, k, kt, dt, advance):
     """Force on i (px, py), friction power (W) and contact energy (J) of the slot
     contact (i, k) under the spring-slider law of ``slot_contacts``; updates

@@ -52,7 +52,7 @@ def fast_grid(ref, slow, cell_min, width):
     return CellGrid(xmin, cell_w, nx, ny, start, slow[order])
 
 
-@njit()
+@njit(inline=True)
 def _touch(a, c, p, b, law, pairs, want_virial):
     """Contact of candidates a and c (positions in ``pairs.cand``) if closer than l and
     not lattice neighbours: forces on both, half the power and energy to each; returns

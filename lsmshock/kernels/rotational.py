@@ -44,13 +44,13 @@ from lsmshock.kernels import njit
 TWO_PI = 2.0 * math.pi
 
 
-@njit()
+@njit(inline=True)
 def wrap(x):
     """x − 2π round(x / 2π), in [−π, π] (rad)."""
     return x - TWO_PI * math.floor(x / TWO_PI + 0.5)
 
 
-@njit()
+@njit(inline=True)
 def bond_state(u, theta, dirs, l, i, j, k):
     """(r_x, r_y, |r|, δn, δs, Δθ) of the bond in slot k of particle i, neighbour j
     (m, m, m, m, m, rad): r = l n_k + u_j − u_i."""
@@ -64,7 +64,7 @@ def bond_state(u, theta, dirs, l, i, j, k):
     return rx, ry, dist, dist - l, l * gamma, theta[j] - theta[i]
 
 
-@njit()
+@njit(inline=True)
 def bond_force(rx, ry, dist, dn, ds, kn, ks, l):
     """F_i (N) of a bond with current vector r, normal stretch ``dn`` and shear ``ds``:
     kn δn n + ks l δs / |r| s = a r + c (−r_y, r_x)."""
