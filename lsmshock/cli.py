@@ -14,8 +14,15 @@ from typing import Annotated
 import typer
 
 from lsmshock import __version__
-
-EXIT_BAD_INPUT = 2
+from lsmshock.cli_common import (
+    EXIT_BAD_INPUT,
+    AnalysisSetOption,
+    ConfigsArg,
+    SetOption,
+    check_threads,
+    err,
+    load,
+)
 
 app = typer.Typer(
     name="lsmshock",
@@ -42,32 +49,6 @@ config_app = typer.Typer(
 )
 app.add_typer(config_app, name="config")
 
-SetOption = Annotated[
-    list[str] | None,
-    typer.Option(
-        "--set",
-        metavar="KEY=VALUE",
-        help="Override a config key, e.g. --set voids.porosity=0.05 (TOML value; repeatable).",
-    ),
-]
-AnalysisSetOption = Annotated[
-    list[str] | None,
-    typer.Option(
-        "--set",
-        metavar="KEY=VALUE",
-        help="Override an analysis.* key, e.g. --set analysis.segment_m=5e-5 (TOML value; "
-        "repeatable; the run's other keys are fixed).",
-    ),
-]
-ConfigsArg = Annotated[
-    list[Path],
-    typer.Argument(
-        help="TOML config, then any overlays (e.g. configs/presets/quick.toml), merged key by "
-        "key left to right; --set goes on top.",
-        show_default=False,
-    ),
-]
-
 
 def _version(value: bool) -> None:
     if value:
@@ -85,21 +66,6 @@ def _root(
     ] = False,
 ) -> None:
     pass
-
-
-def _err(msg: str) -> None:
-    typer.echo(msg, err=True)
-
-
-def _load(configs: list[Path] | None, sets: list[str] | None):
-    from lsmshock.config import load_config
-    from lsmshock.schema import ConfigError
-
-    try:
-        return load_config(configs or None, sets or [])
-    except ConfigError as exc:
-        _err(str(exc))
-        raise typer.Exit(EXIT_BAD_INPUT) from None
 
 
 @app.command("build-sample")
@@ -122,7 +88,7 @@ def build_sample_cmd(
 
     Read next: docs/user-guide.md, "The sample"; docs/model.md §2.
     """
-    cfg = _load(configs, set_)
+    cfg = load(configs, set_)
     from lsmshock.config import made_from
     from lsmshock.io.outdir import OutputExists, prepare_dir
     from lsmshock.sample import PorosityUnreachable
@@ -132,22 +98,22 @@ def build_sample_cmd(
     try:
         target = prepare_dir(target, overwrite)
     except OutputExists as exc:
-        _err(f"error: {exc}")
+        err(f"error: {exc}")
         raise typer.Exit(EXIT_BAD_INPUT) from None
     t0 = time.perf_counter()
 
     def progress(msg: str) -> None:
-        _err(f"[{time.perf_counter() - t0:6.1f} s] {msg}")
+        err(f"[{time.perf_counter() - t0:6.1f} s] {msg}")
 
     try:
         sample, notes = write_sample_dir(
             cfg, target, plot=plot, progress=progress, sources=made_from(configs, set_)
         )
     except PorosityUnreachable as exc:
-        _err(f"config error: voids.porosity: {exc}")
+        err(f"config error: voids.porosity: {exc}")
         raise typer.Exit(EXIT_BAD_INPUT) from None
     for note in notes:
-        _err(f"note: {note}")
+        err(f"note: {note}")
     typer.echo(
         f"{target}: {sample.n_particles:,} particles, {sample.n_bonds:,} bonds, "
         f"porosity {sample.porosity:.4f}, {len(sample.void_diameter_m)} voids, "
@@ -191,10 +157,10 @@ def run_cmd(
 
     Read next: docs/user-guide.md, "The run directory"; docs/tradeoff.md (presets).
     """
-    cfg = _load(configs, set_)
-    _check_threads(threads)
+    cfg = load(configs, set_)
+    check_threads(threads)
     if overwrite and resume:
-        _err("error: --overwrite and --resume exclude each other")
+        err("error: --overwrite and --resume exclude each other")
         raise typer.Exit(EXIT_BAD_INPUT)
     from lsmshock.config import made_from
     from lsmshock.io.outdir import OutputExists, prepare_dir
@@ -209,7 +175,7 @@ def run_cmd(
     t0 = time.perf_counter()
 
     def say(msg: str) -> None:
-        _err(f"[{time.perf_counter() - t0:7.1f} s] {msg}")
+        err(f"[{time.perf_counter() - t0:7.1f} s] {msg}")
 
     try:
         if not resume:
@@ -229,31 +195,21 @@ def run_cmd(
         )  # fmt: skip
         bar.close()
     except (OutputExists, ResumeMismatch, TimeStepTooLarge) as exc:
-        _err(f"error: {exc}")
+        err(f"error: {exc}")
         raise typer.Exit(EXIT_BAD_INPUT) from None
     except ConfigError as exc:
-        _err(str(exc))
+        err(str(exc))
         raise typer.Exit(EXIT_BAD_INPUT) from None
     except PorosityUnreachable as exc:
-        _err(f"config error: voids.porosity: {exc}")
+        err(f"config error: voids.porosity: {exc}")
         raise typer.Exit(EXIT_BAD_INPUT) from None
     if result.status != "completed":
-        _err(result.message)
+        err(result.message)
     typer.echo(
         f"{target}: {result.status}, {result.summary['step']:,} steps, "
         f"{result.summary['bond_updates_per_s']:.3g} bond-updates/s"
     )
     raise typer.Exit(result.exit_code)
-
-
-def _check_threads(threads: int | None) -> None:
-    """Exit 2 before any work when ``--threads`` is more than this process may use."""
-    from lsmshock.threads import threads_error
-
-    msg = threads_error(threads)
-    if msg is not None:
-        _err(f"error: {msg}")
-        raise typer.Exit(EXIT_BAD_INPUT)
 
 
 class _ProgressBar:
@@ -334,7 +290,7 @@ def analyze_cmd(
     t0 = time.perf_counter()
 
     def say(msg: str) -> None:
-        _err(f"[{time.perf_counter() - t0:7.1f} s] {msg}")
+        err(f"[{time.perf_counter() - t0:7.1f} s] {msg}")
 
     summaries = []
     try:
@@ -351,10 +307,10 @@ def analyze_cmd(
             table = compare_runs(summaries, target, figures=figures)
             typer.echo(f"{target}: comparison of {len(table)} runs")
     except (NotARunDir, FileNotFoundError) as exc:
-        _err(f"error: {exc}")
+        err(f"error: {exc}")
         raise typer.Exit(EXIT_BAD_INPUT) from None
     except ConfigError as exc:
-        _err(str(exc))
+        err(str(exc))
         raise typer.Exit(EXIT_BAD_INPUT) from None
 
 
@@ -371,129 +327,11 @@ def _summary_line(path: Path, s: dict) -> str:
     )
 
 
-@app.command("validate")
-def validate_cmd(
-    configs: Annotated[
-        list[Path] | None,
-        typer.Argument(
-            help="Config files (a base and overlays) whose material and model to validate "
-            "[default: the defaults]; the sizes, porosities and loading are the validation's.",
-            show_default=False,
-        ),
-    ] = None,
-    quick: Annotated[
-        bool,
-        typer.Option(
-            help="0.24 mm x 0.06 mm samples, 6 um voids, porosities 0, 5, 10 % (seconds "
-            "to a minute); without it the source's 1.6 mm x 0.4 mm, 50 um voids, "
-            "porosities 0-10 % in steps of 2 % (about an hour)."
-        ),
-    ] = False,
-    out: Annotated[
-        Path | None, typer.Option(help="Output directory [default: runs/validate].")
-    ] = None,
-    set_: SetOption = None,
-    overwrite: Annotated[
-        bool, typer.Option(help="Replace files in an existing directory.")
-    ] = False,
-    threads: Annotated[
-        int | None,
-        typer.Option(
-            min=1,
-            help="Numba threads [default: the CPUs this process may use, at most "
-            "SLURM_CPUS_PER_TASK].",
-        ),
-    ] = None,
-    plot: Annotated[bool, typer.Option(help="Draw validation.png.")] = True,
-) -> None:
-    """Elastic validation (the source's §2.3): E and G of dense and porous samples.
-
-    Quasi-static tension and compression (±0.1 %) give E(porosity); a transverse
-    piston's shear-wave speed gives G = rho (1 - porosity) c_T^2; Walsh's relation for
-    circular holes predicts G from the simulated E. Prints the table beside the source's
-    values and writes validation.csv, validation.json, validation.png and config.toml.
-    --set changes the material, model, seed, lattice or void keys (porosity and loading
-    are the validation's). Exit codes: 0 every check holds, 1 a check fails, 2 bad input.
-
-    Example: lsmshock validate --quick --out runs/validate-quick
-
-    Read next: docs/reproduction.md (the measured table); docs/model.md §9.
-    """
-    from lsmshock.io.outdir import OutputExists, prepare_dir
-    from lsmshock.sample import PorosityUnreachable
-    from lsmshock.schema import ConfigError
-    from lsmshock.validation import configs as sample_configs
-    from lsmshock.workflows.validate import mode_of, run_validation, table_text
-
-    _check_threads(threads)
-    try:
-        sample_configs(mode_of(quick, configs or ()), set_ or [])
-        target = prepare_dir(out if out is not None else Path("runs") / "validate", overwrite)
-    except ConfigError as exc:
-        _err(str(exc))
-        raise typer.Exit(EXIT_BAD_INPUT) from None
-    except OutputExists as exc:
-        _err(f"error: {exc}")
-        raise typer.Exit(EXIT_BAD_INPUT) from None
-    t0 = time.perf_counter()
-
-    def say(msg: str) -> None:
-        _err(f"[{time.perf_counter() - t0:7.1f} s] {msg}")
-
-    try:
-        result = run_validation(
-            target, quick=quick, overrides=set_ or [], threads=threads, plot=plot, say=say,
-            files=configs or (),
-        )  # fmt: skip
-    except PorosityUnreachable as exc:
-        _err(f"config error: voids.porosity: {exc}")
-        raise typer.Exit(EXIT_BAD_INPUT) from None
-    typer.echo(table_text(result))
-    failed = [c for c in result.checks if not c.passed]
-    typer.echo(f"{target}: {'all checks hold' if not failed else f'{len(failed)} check(s) failed'}")
-    raise typer.Exit(1 if failed else 0)
-
-
-@config_app.command("reference")
-def config_reference_cmd() -> None:
-    """Print every config key with its type, unit, default and allowed range (Markdown).
-
-    Example: lsmshock config reference > keys.md
-
-    Read next: docs/config-reference.md (the same table).
-    """
-    from lsmshock.config import config_reference
-
-    typer.echo(config_reference(), nl=False)
-
-
-@config_app.command("show")
-def config_show_cmd(
-    configs: Annotated[
-        list[Path] | None,
-        typer.Argument(
-            help="TOML config, then any overlays, merged left to right; omit for the defaults.",
-            show_default=False,
-        ),
-    ] = None,
-    set_: SetOption = None,
-) -> None:
-    """Validate a config and print it resolved (defaults filled, overlays merged,
-    overrides applied), headed by what made it.
-
-    Example: lsmshock config show configs/pzt_9p3.toml configs/presets/quick.toml
-
-    Read next: docs/user-guide.md, "Overlays and presets".
-    """
-    from lsmshock.config import config_to_toml, made_from
-
-    cfg = _load(configs, set_)
-    typer.echo(config_to_toml(cfg, made_from(configs, set_) or None), nl=False)
-
-
 from lsmshock.cli_sweep import register as _register_sweep  # noqa: E402
+from lsmshock.cli_tools import register as _register_tools  # noqa: E402
 
 _register_sweep(app)  # sweep, sweep-point, sweep-analyze (lsmshock/cli_sweep.py)
+_register_tools(app, config_app)  # validate, config reference / show (lsmshock/cli_tools.py)
 
 
 def main() -> None:
@@ -501,7 +339,7 @@ def main() -> None:
     try:
         app()
     except KeyboardInterrupt:
-        _err("interrupted")
+        err("interrupted")
         sys.exit(130)
 
 
