@@ -11,8 +11,8 @@ import numpy as np
 
 from lsmshock.config import Config
 from lsmshock.kernels import bonds as kb
-from lsmshock.kernels import contact as kc
 from lsmshock.kernels import fast_contact as fc
+from lsmshock.kernels import pairs as kp
 from lsmshock.kernels.records import CellGrid, ContactLaw, PairList, Particles
 from lsmshock.network import Network
 
@@ -95,12 +95,12 @@ class PairPolicy:
         resets the accumulators' pair-list counters (``since_build``, ``broken_at_build``).
         """
         cand = np.flatnonzero(p.intact != net.lattice_bits).astype(np.int64)
-        xy, speed = kc.candidate_state(net.reference_m, p.u, p.v, cand)
+        xy, speed = kp.candidate_state(net.reference_m, p.u, p.v, cand)
         if not np.isfinite(xy).all():  # blown up: the health check reports it
             cand, xy, speed = cand[:0], xy[:0], speed[:0]
         # per-candidate skin s = |v| skin_time_s = 2 |v| x the rebuild interval, within
         # [contact.skin, contact.fast_skin] l: a fast fragment gets a wider list instead of
-        # forcing a rebuild every few steps (kernels/contact.py: build_pairs). The fastest,
+        # forcing a rebuild every few steps (kernels/pairs.py: build_pairs). The fastest,
         # whose skin would pass fast_skin, stay out of the list: their contacts are
         # searched every step (kernels/fast_contact.py)
         wanted = speed * self.skin_time_s
@@ -111,7 +111,7 @@ class PairPolicy:
         is_slow = np.ones(len(cand), bool)
         is_slow[fast] = False
         slow = np.flatnonzero(is_slow)
-        slow_offsets, partners, *cells = kc.build_pairs_cells(
+        slow_offsets, partners, *cells = kp.build_pairs_cells(
             xy, slow, net.spacing_m + skin[slow], net.width_m, cand, net.neighbour
         )
         counts = np.zeros(len(cand), np.int64)

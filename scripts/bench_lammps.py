@@ -12,13 +12,14 @@ its own rate as a ratio against LAMMPS measured in the same run on the same mach
 
 The set-up (LJ units, mass 1, spring stiffness 1, nearest-neighbour distance 1)
 -------------------------------------------------------------------------------
-``units lj``, ``dimension 2``, ``boundary f p p``, ``atom_style bond``, ``lattice hex`` scaled
-so that the nearest-neighbour distance is 1.  ``n_rows`` rows of ``n_cols`` sites each run
-along x (rows sqrt(3)/2 apart, odd rows shifted by 1/2), so there are exactly
-``n_cols * n_rows`` particles; y is periodic, hence ``n_rows`` must be even.  Bonds come from
-``create_bonds many all all 1 0.99 1.01`` (6 per interior particle, (3 n_cols - 2) n_rows in
-all).  The three leftmost columns are a piston driven by ``fix move linear`` at 0.01 (about
-1 % of the sound speed, far below breaking); the rest is integrated with ``fix nve``; ``fix
+``units lj``, ``dimension 2``, ``boundary f p p``, ``atom_style bond`` (``bpm/sphere`` for
+bpm/rotational), ``lattice hex`` scaled so that the nearest-neighbour distance is 1.
+``n_rows`` rows of ``n_cols`` sites each run along x (rows sqrt(3)/2 apart, odd rows shifted
+by 1/2), so there are exactly ``n_cols * n_rows`` particles; y is periodic, hence ``n_rows``
+must be even.  Bonds come from ``create_bonds many all all 1 0.99 1.01`` (6 per interior
+particle, (3 n_cols - 2) n_rows in all).  The three leftmost columns are a piston driven by
+``fix move linear`` at 0.01 (about 1 % of the sound speed, far below breaking); the rest is
+integrated with ``fix nve`` (``fix nve/bpm/sphere disc`` for bpm/rotational); ``fix
 enforce2d`` on all.  Time step 0.1 (the highest lattice frequency is below sqrt(12), so
 omega * dt < 0.35, well inside velocity-Verlet stability).  Thermo output only at the start
 and end of each run.
@@ -32,6 +33,22 @@ and end of each run.
   stiffness 1, r0 1) with ``pair_style zero 1.0`` (no pair force; bonded pairs excluded from
   the neighbour list by the default ``special_bonds`` 0 0 0), LAMMPS's default ``newton on``,
   ``neighbor 0.3 bin``.
+* ``bond_style="bpm/rotational"`` (BPM with shear springs and particle rotations, the
+  comparison for lsmshock's rotational law): ``atom_style bpm/sphere`` (radius, omega,
+  torque, orientation and bonds) with ``set type 1 diameter 1.0`` and ``set type 1 mass 1.0``
+  (it has per-atom mass only), ``bond_style bpm/rotational`` (defaults: breaking and
+  smoothing on) with ``bond_coeff 1 1.0 0.5 0.04 0.04 1.0 1.0 1.0 1.0 0.1 0.1 0.01 0.01``:
+  stiffness kr 1, ks 0.5, kt 0.04, kb 0.04 (kb about ks l^2 / 12; no twist in 2-D), critical
+  force or torque 1 for each of normal, shear, twist and bending (the piston only compresses
+  the lattice in a run, so nothing breaks even at 0.001; frc / kr = 1 keeps LAMMPS's bond
+  communication estimate at r0), damping gamma_n 0.1 (as bpm/spring), gamma_s 0.1,
+  gamma_r 0.01, gamma_t 0.01; ``fix nve/bpm/sphere disc`` (disc inertia m d^2 / 8, integrates
+  the orientation) instead of ``fix nve``; contact pair style, special bonds, ``newton on
+  off``, ``comm_modify vel yes cutoff 1.5`` (the style needs ghost velocities) and neighbour
+  settings as for bpm/spring.  LAMMPS warns "Bond style bpm/rotational not intended for 2d
+  use": with ``fix enforce2d`` every spin is about z, which the bond frame turns into bending
+  and shear (twist stays 0); dt 0.1 is stable (3000 undamped steps from random spins: no
+  growth).
 
 LAMMPS itself
 -------------
@@ -46,7 +63,7 @@ venv's ``bin/``.  Each run works in a temporary directory that is removed afterw
 Usage::
 
     python scripts/bench_lammps.py --cols 1000 --rows 1000 --steps 1000 --ranks 1 2 \\
-        --style bpm/spring
+        --style bpm/spring bpm/rotational
 
 prints one JSON object per configuration on stdout (progress on stderr).  From Python (only the
 standard library is imported, so the lsmshock benchmark can import it)::
@@ -54,6 +71,7 @@ standard library is imported, so the lsmshock benchmark can import it)::
     sys.path.insert(0, "scripts")
     from bench_lammps import lammps_rate
     lammps_rate(1000, 1000, steps=1000, ranks=2)
+    lammps_rate(1000, 1000, steps=1000, ranks=2, bond_style="bpm/rotational")
 """
 
 from __future__ import annotations
@@ -73,7 +91,7 @@ from pathlib import Path
 LAMMPS_REQUIREMENT = "lammps[mpi]==2025.7.22.4.0"
 DEFAULT_VENV = Path.home() / ".cache" / "lsmshock-bench" / "lammps-venv"
 VENV_ENV_VAR = "LSMSHOCK_LAMMPS_VENV"
-BOND_STYLES = ("bpm/spring", "harmonic")
+BOND_STYLES = ("bpm/spring", "harmonic", "bpm/rotational")
 
 PISTON_COLUMNS = 3
 PISTON_VELOCITY = 0.01
@@ -84,6 +102,14 @@ _MARKER = ".lsmshock-bench-installed"
 _STYLE_NEEDS = {
     "bpm/spring": ("BPM", "bpm/spring", "enforce2d"),
     "harmonic": ("harmonic", "zero", "enforce2d"),
+    "bpm/rotational": (
+        "BPM",
+        "bpm/sphere",
+        "bpm/rotational",
+        "bpm/spring",
+        "nve/bpm/sphere",
+        "enforce2d",
+    ),
 }
 
 
@@ -189,12 +215,13 @@ def _input_script(n_cols: int, n_rows: int, steps: int, warmup: int, bond_style:
     # sites: x = 0..n_cols-1 on even rows, 0.5..n_cols-0.5 on odd rows
     sxlo, sxhi = -0.25, n_cols - 0.25
     px = PISTON_COLUMNS - 0.25
-    bpm = bond_style == "bpm/spring"
+    bpm = bond_style in ("bpm/spring", "bpm/rotational")
+    rot = bond_style == "bpm/rotational"
     lines = [
         "units lj",
         "dimension 2",
         "boundary f p p",
-        "atom_style bond",
+        "atom_style bpm/sphere" if rot else "atom_style bond",
         "newton on off" if bpm else "newton on",
         "comm_modify vel yes cutoff 1.5" if bpm else "",
         f"lattice hex {rho:.17g}",
@@ -202,8 +229,11 @@ def _input_script(n_cols: int, n_rows: int, steps: int, warmup: int, bond_style:
         "create_box 1 box bond/types 1 extra/bond/per/atom 6 extra/special/per/atom 8",
         f"region solid block {sxlo:.17g} {sxhi:.17g} EDGE EDGE -0.5 0.5 units box",
         "create_atoms 1 region solid",
-        "mass 1 1.0",
     ]
+    if rot:  # per-atom radius and mass (bpm/sphere has no per-type mass)
+        lines += ["set type 1 diameter 1.0", "set type 1 mass 1.0"]
+    else:
+        lines.append("mass 1 1.0")
     if bpm:
         lines += [
             # create_bonds needs 1-2 weights 0; BPM then needs coul 1 1 1 (see docstring)
@@ -212,9 +242,15 @@ def _input_script(n_cols: int, n_rows: int, steps: int, warmup: int, bond_style:
             "pair_coeff 1 1 1.0 1.0 0.1",
             "create_bonds many all all 1 0.99 1.01",
             "special_bonds lj 0.0 1.0 1.0 coul 1.0 1.0 1.0",
-            "bond_style bpm/spring",
-            "bond_coeff 1 1.0 0.1 0.1",
         ]
+        if rot:
+            # kr ks kt kb, critical fr fs tau_t tau_b, damping gamma_n gamma_s gamma_r gamma_t
+            lines += [
+                "bond_style bpm/rotational",
+                "bond_coeff 1 1.0 0.5 0.04 0.04 1.0 1.0 1.0 1.0 0.1 0.1 0.01 0.01",
+            ]
+        else:
+            lines += ["bond_style bpm/spring", "bond_coeff 1 1.0 0.1 0.1"]
     else:
         lines += [
             "pair_style zero 1.0",
@@ -228,7 +264,7 @@ def _input_script(n_cols: int, n_rows: int, steps: int, warmup: int, bond_style:
         f"region pist block INF {px:.17g} EDGE EDGE -0.5 0.5 units box",
         "group piston region pist",
         "group mobile subtract all piston",
-        "fix 1 mobile nve",
+        "fix 1 mobile nve/bpm/sphere disc" if rot else "fix 1 mobile nve",
         f"fix 2 piston move linear {PISTON_VELOCITY} 0.0 0.0",
         "fix 3 all enforce2d",
         "compute nb all nbond/atom",
@@ -291,8 +327,9 @@ def lammps_rate(
     """Run LAMMPS on an n_cols x n_rows triangular lattice; return its bond-update rate.
 
     n_rows rows of n_cols particles each (rows along x), n_cols * n_rows particles in all;
-    n_rows must be even (y is periodic).  The result holds bond_style, ranks, n_particles,
-    n_bonds, steps, loop_time_s (timed run only) and bond_updates_per_s
+    n_rows must be even (y is periodic); bond_style is one of BOND_STYLES ("bpm/spring",
+    "harmonic", "bpm/rotational": the module docstring).  The result holds bond_style, ranks,
+    n_particles, n_bonds, steps, loop_time_s (timed run only) and bond_updates_per_s
     = n_bonds * steps / loop_time_s, plus warmup, n_bonds_end (intact bonds at the end),
     breakdown_pct (LAMMPS's %total per section), wall_s, lammps_version and the command.
     """

@@ -28,7 +28,8 @@ import math
 import numpy as np
 
 from lsmshock.kernels import njit
-from lsmshock.kernels.contact import bin_cells, pair_force, relative_velocity
+from lsmshock.kernels.contact import pair_force, relative_velocity
+from lsmshock.kernels.pairs import bin_cells
 from lsmshock.kernels.records import CellGrid
 
 FAST_MAX = 256  # fast candidates served here; any beyond (slower) keep a clipped skin
@@ -41,7 +42,7 @@ def fast_grid(ref, slow, cell_min, width):
     (a lone column may be narrower when all x lie closer: a fast particle is clipped
     into it). The narrowest grid the search allows (``cell_min`` = l + the largest slow
     half skin); the solver instead reuses the pair list's wider cells
-    (``contact.build_pairs_cells``), and the tests check ``fast_contacts`` on both.
+    (``pairs.build_pairs_cells``), and the tests check ``fast_contacts`` on both.
 
     Returns a CellGrid: candidate positions of cell q = cy nx + cx are
     ``order[start[q]:start[q + 1]]``.

@@ -30,8 +30,9 @@ from numba import prange
 
 from lsmshock.kernels import njit
 from lsmshock.kernels.bonds import bond_forces, count_broken_slots
-from lsmshock.kernels.contact import contact_forces, max_drift_ratio2, slot_contacts
+from lsmshock.kernels.contact import contact_forces, slot_contacts
 from lsmshock.kernels.fast_contact import fast_contacts
+from lsmshock.kernels.pairs import max_drift_ratio2
 from lsmshock.kernels.rotational import rotational_forces, spin_kick, spin_kick_drift
 
 STOP_DONE, STOP_REBUILD = 0, 1

@@ -17,7 +17,8 @@ import pytest
 from test_kernels import cloud_bonds, net_and_sample, pair_list, particles, random_cloud
 
 from lsmshock.config import load_config
-from lsmshock.kernels.contact import build_pairs, contact_forces, slot_contacts
+from lsmshock.kernels.contact import contact_forces, slot_contacts
+from lsmshock.kernels.pairs import build_pairs
 from lsmshock.kernels.records import ContactLaw, SlotContacts
 from lsmshock.sample import build_sample
 from lsmshock.solver import Simulation

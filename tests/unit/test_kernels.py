@@ -9,15 +9,15 @@ from reference import bond_forces_ref, contact_ref
 from lsmshock.config import load_config
 from lsmshock.contact import NO_GRID, with_outputs
 from lsmshock.kernels.bonds import bond_energy, bond_forces, bond_virial, count_broken_slots
-from lsmshock.kernels.contact import (
+from lsmshock.kernels.contact import contact_forces
+from lsmshock.kernels.integrate import velocity_sums
+from lsmshock.kernels.pairs import (
     TABLE_WIDE,
     build_pairs,
     build_pairs_cells,
     candidate_state,
-    contact_forces,
     max_drift_ratio2,
 )
-from lsmshock.kernels.integrate import velocity_sums
 from lsmshock.kernels.records import (
     Bonds,
     CellGrid,
