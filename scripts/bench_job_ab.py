@@ -10,7 +10,8 @@ of the same scene, untimed) and the tree first on PYTHONPATH; the order flips ev
 round. Prints one JSON record per run (stepping seconds, wall seconds, bond-updates/s,
 the final state's SHA-256) and a summary: the ratio baseline / this of the stepping time
 per round (above 1: this tree is faster), their median, and whether both trees ended in
-the same state. Nothing else should run meanwhile. The run directories are temporary.
+the same state. Nothing else should run meanwhile. The run directories are temporary
+(``--keep DIR`` copies the last round's, e.g. for scripts/profile_state.py).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import statistics
 import subprocess
 import sys
@@ -44,6 +46,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--json", type=Path, help="also write the records here (JSON lines)")
+    ap.add_argument(
+        "--keep",
+        type=Path,
+        help="copy the last round's run directories here (DIR/baseline, DIR/this)",
+    )
     args = ap.parse_args(argv[:cut])
     run_args = argv[cut + 1 :]  # after "--": the config and `lsmshock run` options
     if not run_args:
@@ -73,6 +80,8 @@ def main(argv: list[str] | None = None) -> int:
                 }
                 print(json.dumps(rec), flush=True)
                 records.append(rec)
+                if args.keep and r == args.rounds - 1:
+                    shutil.copytree(out, args.keep / name, dirs_exist_ok=True)
     by = {(rec["tree"], rec["round"]): rec for rec in records}
     ratios = [
         by["baseline", r]["stepping_s"] / by["this", r]["stepping_s"] for r in range(args.rounds)

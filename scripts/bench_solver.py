@@ -1,4 +1,4 @@
-"""Benchmark lsmshock's stepping in bond-updates/s, side by side with LAMMPS bpm/spring.
+"""Benchmark lsmshock's stepping in bond-updates/s, side by side with LAMMPS's BPM bonds.
 
 * rate = ``sim.net.n_bonds`` (bonds at the start) x steps / wall time of ``sim.advance``
   alone, after an untimed warm-up ``advance`` (compiles); best of ``--repeat`` advances; 1 and
@@ -9,7 +9,9 @@
   ``--damage-warmup`` steps: the contact cost). Voids 50 um from 5e5 particles, else 10 um
   (5 um below 3e4). Each rate carries the contact candidates, broken bonds, pair-list rebuilds and
   the 1-min load average (2-thread figures are worthless on a busy machine).
-* LAMMPS bpm/spring (scripts/bench_lammps.py), 1 and 2 MPI ranks, on the dense lattice's
+* LAMMPS (scripts/bench_lammps.py) ``bond_style bpm/spring`` for the seed law,
+  ``bpm/rotational`` (shear springs, particle rotations) under ``--law rotational``, 1 and
+  2 MPI ranks, on the dense lattice's
   n_cols x n_rows, same steps; ratio = lsmshock(t threads) / LAMMPS(t ranks), each
   lsmshock timing taken right before its LAMMPS one, ``--rounds`` times; the median
   ratio and the range are the figures (the machine drifts between minutes).
@@ -27,7 +29,8 @@
     python scripts/bench_solver.py --quick      # 1e4 particles, 50 steps, no LAMMPS
     python scripts/bench_solver.py --sizes 1e6 --scenes dense --law rotational --no-lammps
 
-``--law rotational`` times the rotational spring law (no kernel split, no LAMMPS);
+``--law rotational`` times the rotational spring law (no kernel split; LAMMPS
+bpm/rotational);
 ``--scenes`` picks the scenes.
 """
 
@@ -59,6 +62,8 @@ from lsmshock.solver import Simulation
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 from bench_lammps import lammps_rate  # noqa: E402
+
+LAMMPS_STYLE = {"seed": "bpm/spring", "rotational": "bpm/rotational"}  # the same model's bonds
 
 PZT = HERE.parent / "configs" / "pzt_9p3.toml"
 THREADS = (1, 2)
@@ -214,13 +219,15 @@ def bond_bound(sim, scene: str, bw: dict, splits: list[dict]) -> dict:
 
 
 def lammps_rounds(sample, cfg, n: float, args) -> None:
-    """lsmshock and LAMMPS bpm/spring on the dense lattice, one right after the other,
+    """lsmshock and LAMMPS (bpm/spring, or bpm/rotational for the rotational law) on the
+    dense lattice, one right after the other,
     ``--rounds`` times for each thread (rank) count; each round's ratio and their median.
 
     The machine's speed drifts from minute to minute (up to 2x between windows), so a
     ratio of two timings taken minutes apart mixes two machines; the spread of the
     rounds shows how far one ratio can be trusted.
     """
+    style = LAMMPS_STYLE[args.law]
     for r in THREADS:
         ratios = []
         for k in range(args.rounds):
@@ -228,13 +235,17 @@ def lammps_rounds(sample, cfg, n: float, args) -> None:
             ours = sim.net.n_bonds * args.steps / wall
             del sim
             log(f"  round {k + 1}, {r} thread(s)/rank(s): lsmshock {ours:.3e} /s; LAMMPS ...")
-            lam = lammps_rate(sample.n_cols, sample.n_rows, args.steps, args.warmup, r)
-            emit({"kind": "lammps", "n_target": n, "round": k, **lam})
+            lam = lammps_rate(
+                sample.n_cols, sample.n_rows, args.steps, args.warmup, r, bond_style=style
+            )
+            emit({"kind": "lammps", "n_target": n, "round": k, "style": style, **lam})
             ratios.append(ours / lam["bond_updates_per_s"])
             rec = {"kind": "ratio", "n_target": n, "threads_or_ranks": r, "round": k}
+            rec |= {"law": args.law, "lammps_style": style}
             emit(rec | {"lsmshock_per_s": ours, "ratio": ratios[-1]})
             log(f"    {lam['bond_updates_per_s']:.3e} /s; lsmshock / LAMMPS = {ratios[-1]:.2f}")
         rec = {"kind": "ratio_median", "n_target": n, "threads_or_ranks": r}
+        rec |= {"law": args.law, "lammps_style": style}
         emit(rec | {"ratio": float(np.median(ratios)), "min": min(ratios), "max": max(ratios)})
 
 
@@ -267,7 +278,7 @@ def run_size(n: float, args, last: bool) -> None:
                 emit(splits[-1])
         if splits:
             emit(bond_bound(sim, scene, args.bw, splits))
-        if scene == "dense" and not args.no_lammps and args.law == "seed":
+        if scene == "dense" and not args.no_lammps:
             lammps_rounds(sample, cfg, n, args)
         del sample
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024**2  # KiB -> GiB

@@ -1,6 +1,6 @@
 """scripts/bench_lammps.py's bpm/rotational style runs on a small lattice, breaks nothing and
-counts the same bonds as bpm/spring (so their bond-updates/s compare). Skipped unless the
-script's LAMMPS venv is already installed (the test never installs it)."""
+counts the same bonds as bpm/spring (so their bond-updates/s compare). The run is skipped
+unless the script's LAMMPS venv is already installed (the test never installs it)."""
 
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ def _installed() -> bool:
     return bl._find_lmp(venv) is not None
 
 
-pytestmark = pytest.mark.skipif(not _installed(), reason="LAMMPS venv of bench_lammps absent")
+needs_lammps = pytest.mark.skipif(not _installed(), reason="LAMMPS venv of bench_lammps absent")
 
 COLS, ROWS = 12, 8
 
@@ -44,6 +44,7 @@ def test_rotational_input_uses_the_bpm_sphere_set_up():
     assert len(coeff) == 2 + 12  # kr ks kt kb, 4 critical values, 4 dampings
 
 
+@needs_lammps
 def test_rotational_runs_breaks_nothing_and_counts_bpm_spring_bonds():
     rot = bl.lammps_rate(COLS, ROWS, steps=20, warmup=5, bond_style="bpm/rotational")
     spring = bl.lammps_rate(COLS, ROWS, steps=20, warmup=5, bond_style="bpm/spring")
