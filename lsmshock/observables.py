@@ -258,6 +258,20 @@ class Observed:
         held = self.kinetic_j + self.elastic_j + self.dissipated_j + self.fracture_j
         return self.work_j + self.sim.kinetic0_j - held
 
+    @cached_property
+    def momentum_x(self) -> float:
+        s = self.sim
+        return momentum_x(s.net, s.state, s.drive.not_driven)
+
+    def unaccounted_momentum_x(self) -> float:
+        """p_x − p_x(0) − the drive's impulse − the dashpot's (kg m/s): zero but for
+        round-off where forces come in equal and opposite pairs (the rotational law,
+        contacts); the seed law's broken elements create momentum. NaN after resuming a
+        checkpoint that did not keep the dashpot's impulse."""
+        s = self.sim.state
+        given = s.accumulator("impulse_x_n_s") + s.accumulator("dashpot_impulse_x_n_s")
+        return self.momentum_x - self.sim.momentum0_x - given
+
     def rear_velocity(self) -> float:
         rear = self.sim.loading.rear
         return float(self.sim.state.v[rear, 0].mean()) if len(rear) else math.nan
@@ -310,7 +324,13 @@ SERIES: tuple[Column, ...] = (
     Column(
         "momentum_x_kg_m_s",
         "x momentum of the particles not driven",
-        lambda o: momentum_x(o.sim.net, o.sim.state, o.sim.drive.not_driven),
+        lambda o: o.momentum_x,
+    ),
+    Column(
+        "unaccounted_momentum_x_kg_m_s",
+        "x momentum − initial − the drive's impulse − the dashpot's: round-off, and the "
+        "seed law's created momentum",
+        lambda o: o.unaccounted_momentum_x(),
     ),
     Column(
         "piston_force_n",

@@ -27,7 +27,8 @@ class Simulation:
 
     Attributes: ``net`` (network.Network), ``loading`` (loading.Loading), ``stepper``
     (its ``drive`` the loading's state machine), ``state`` (state.State), ``dt_s``,
-    ``dt_bound_s`` (the stability bound, s), ``kinetic0_j`` (kinetic energy at t = 0).
+    ``dt_bound_s`` (the stability bound, s), ``kinetic0_j`` (kinetic energy at t = 0),
+    ``momentum0_x`` (x momentum at t = 0, kg m/s: a flyer's).
     """
 
     def __init__(self, sample: Sample, cfg: Config, dt_s: float | None = None):
@@ -39,6 +40,7 @@ class Simulation:
         self.stepper = Stepper(self.net, self.loading, cfg, self.dt_s)
         self.state = State.initial(self.net, self.loading)
         self.kinetic0_j = obs.kinetic_energy(self.net, self.state, self.drive.not_driven)
+        self.momentum0_x = obs.momentum_x(self.net, self.state, self.drive.not_driven)
         self.stepper.begin(self.state)
 
     @property

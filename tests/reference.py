@@ -197,7 +197,7 @@ def run_steps_ref(nsteps, dt, net, law, u, v, f, intact, drive):
 
     ``drive``: dict of driven (d,), velocity (2,), push (N), inv_mass (1/kg), dashpot
     (a,), dashpot_c (2,). Returns (u, v, f, intact, ledger), the ledger a dict of
-    work_j, impulse_x_n_s, dashpot_j, friction_j.
+    work_j, impulse_x_n_s, dashpot_j, friction_j, dashpot_impulse_x_n_s.
     """
     u, v, f, intact = u.copy(), v.copy(), f.copy(), intact.copy()
     driven, vd = drive["driven"], np.array(drive["velocity"], float)
@@ -205,7 +205,9 @@ def run_steps_ref(nsteps, dt, net, law, u, v, f, intact, drive):
     free[driven] = False
     h, h_plate = 0.5 * dt / net.mass_kg, 0.5 * dt * drive["inv_mass"]
     ledger = {"work_j": 0.0, "impulse_x_n_s": 0.0, "dashpot_j": 0.0, "friction_j": 0.0}
+    ledger["dashpot_impulse_x_n_s"] = 0.0
     f_drive = f[driven].sum(axis=0)
+    f_dash = np.zeros(2)  # the dashpot's force of the step before (none at the start)
     kn, mu, cap, l, w = law.kn, law.mu, law.c_cap, net.spacing_m, net.width_m
     for _ in range(nsteps):
         vd[0] += h_plate * (drive["push"] + f_drive[0])
@@ -226,6 +228,9 @@ def run_steps_ref(nsteps, dt, net, law, u, v, f, intact, drive):
         d, c = drive["dashpot"], drive["dashpot_c"]
         f[d] -= c * v[d]
         ledger["dashpot_j"] += float(np.sum(c * v[d] ** 2)) * dt
+        f_dash_new = -(c * v[d]).sum(axis=0)
+        ledger["dashpot_impulse_x_n_s"] += 0.5 * (f_dash[0] + f_dash_new[0]) * dt
+        f_dash = f_dash_new
         new = f[driven].sum(axis=0)
         mean = 0.5 * (f_drive + new)
         ledger["work_j"] -= float(mean @ vd) * dt

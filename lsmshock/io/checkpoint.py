@@ -90,7 +90,7 @@ def read_v2(a: dict[str, np.ndarray]) -> State:
     return State(
         step=int(a["step"]),
         **{name: a[name] for name in DYNAMIC},
-        acc=a["acc"],
+        acc=_accumulators(a["acc"]),
         stick=a["stick"] if "stick" in a else np.zeros((n, 6)),
         pairs=_pairs(a),
     )
@@ -102,6 +102,22 @@ def read_v3(a: dict[str, np.ndarray]) -> State:
         for name in SPIN:
             setattr(state, name, a[name])
     return state
+
+
+def _accumulators(stored: np.ndarray) -> np.ndarray:
+    """The accumulator record of this version from a stored one: the fields it holds;
+    the dashpot's impulse, which checkpoints before it lack, is NaN (unknown: the momentum
+    balance of series.csv then says so rather than being wrong), its last force 0."""
+    names = stored.dtype.names
+    if names == new_accumulators().dtype.names:
+        return stored
+    acc = new_accumulators()
+    for name in names:
+        acc[name] = stored[name]
+    for name in ("dashpot_impulse_x_n_s", "dashpot_impulse_y_n_s"):
+        if name not in names:
+            acc[name] = np.nan
+    return acc
 
 
 # version 1's accumulator slots (kernels/integrate.py ACC_* up to 7f0f1b8)
@@ -123,6 +139,7 @@ def read_v1(a: dict[str, np.ndarray]) -> State:
     acc = new_accumulators()
     for k, name in enumerate(V1_ACC):
         acc[name] = a["acc"][k]
+    acc["dashpot_impulse_x_n_s"] = acc["dashpot_impulse_y_n_s"] = np.nan  # not kept then
     return read_v2({**a, "acc": acc})
 
 

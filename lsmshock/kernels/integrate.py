@@ -10,7 +10,8 @@ Order of one step (docs/model.md §7), with h = Δt / 2m:
    candidates searched afresh, kernels/fast_contact.py) + dashpot −c v
 3. v ← v + h f;  driven particles: v ← v_drive
 4. accumulate: work of the driven particles −½ (F_n + F_{n+1}) · v_drive Δt and their
-   impulse −½ (F_n + F_{n+1}) Δt, dashpot and friction dissipation.
+   impulse −½ (F_n + F_{n+1}) Δt, the dashpot's impulse ½ (D_n + D_{n+1}) Δt (D its
+   force on the particles), dashpot and friction dissipation.
 
 Inside a chunk the closing half kick (3) of one step and the opening one (1) of the next
 are one pass, v ← v + 2h f, fused with the drift: two parallel regions per step in a
@@ -110,14 +111,21 @@ def drive_force(f, driven):
 
 @njit()
 def dashpot(v, f, dash_idx, dash_c):
-    """f −= c v on the absorbing boundary; returns the power absorbed Σ c v² (W)."""
+    """f −= c v on the absorbing boundary; returns the power absorbed Σ c v² (W) and the
+    dashpot's force on the particles (−Σ c_x v_x, −Σ c_y v_y) (N)."""
     p = 0.0
+    fx = 0.0
+    fy = 0.0
     for a in range(dash_idx.shape[0]):
         i = dash_idx[a]
-        f[i, 0] -= dash_c[0] * v[i, 0]
-        f[i, 1] -= dash_c[1] * v[i, 1]
+        dx = dash_c[0] * v[i, 0]
+        dy = dash_c[1] * v[i, 1]
+        f[i, 0] -= dx
+        f[i, 1] -= dy
+        fx -= dx
+        fy -= dy
         p += dash_c[0] * v[i, 0] ** 2 + dash_c[1] * v[i, 1] ** 2
-    return p
+    return p, fx, fy
 
 
 @njit()
@@ -162,7 +170,13 @@ def run_steps(nsteps, ctl, p, b, springs, law, pairs, slots, drive, acc):
             if pairs.fast.shape[0] > 0:
                 fast_contacts(p, b, law, pairs, False)
             a["friction_j"] += pairs.power.sum() * dt
-        a["dashpot_j"] += dashpot(p.v, f, drive.dashpot, drive.dashpot_c) * dt
+        power, dfx, dfy = dashpot(p.v, f, drive.dashpot, drive.dashpot_c)
+        a["dashpot_j"] += power * dt
+        # the dashpot's impulse, trapezoid over the step as velocity Verlet applies it
+        a["dashpot_impulse_x_n_s"] += 0.5 * (a["dashpot_fx_n"] + dfx) * dt
+        a["dashpot_impulse_y_n_s"] += 0.5 * (a["dashpot_fy_n"] + dfy) * dt
+        a["dashpot_fx_n"] = dfx
+        a["dashpot_fy_n"] = dfy
         fx, fy = drive_force(f, drive.driven)
         mean_fx = 0.5 * (a["drive_fx_n"] + fx)  # trapezoid over the step
         mean_fy = 0.5 * (a["drive_fy_n"] + fy)

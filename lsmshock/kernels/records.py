@@ -191,12 +191,17 @@ ACC_DTYPE = np.dtype(
         ("dashpot_j", "f8"),  # energy absorbed by the dashpot boundary
         ("friction_j", "f8"),  # energy dissipated by contact friction
         ("impulse_x_n_s", "f8"),  # impulse given by the driven particles to the rest
+        # (+ their momentum when a pulse releases them: stepper.Stepper.release)
         ("impulse_y_n_s", "f8"),
         ("drive_fx_n", "f8"),  # force on the driven particles at the last step
         ("drive_fy_n", "f8"),
         ("broken_slots", "i8"),  # broken slots since the start (2 per bond)
         ("broken_at_build", "i8"),  # broken slots when the pair list was built
         ("since_build", "i8"),  # steps since the pair list was built
+        ("dashpot_impulse_x_n_s", "f8"),  # impulse of the dashpot on the particles
+        ("dashpot_impulse_y_n_s", "f8"),
+        ("dashpot_fx_n", "f8"),  # the dashpot's force at the last step
+        ("dashpot_fy_n", "f8"),
     ]
 )
 

@@ -14,7 +14,10 @@ thread count, tests/cli/test_run.py), bounds about 10 % above them:
 - 40 % porosity, the same: +1.73e-2 (reason: 1.6 %); rotational 4e-16; energy
   unaccounted = -7.85e-2 of the input (reason: -7.6e-2); rotational +4.85e-3;
 - configs/small.toml to its end (50 ns, a 300 m/s flyer): p / p0 − 1 = +1.71e-2 at the
-  end, +2.6e-2 at its largest (20 ns); rotational below 1e-14 on every row.
+  end, +2.6e-2 at its largest (20 ns); rotational below 1e-14 on every row;
+- one void, a 300 m/s 3 ns pulse into an absorbing end, 1500 steps (series.csv's
+  ``unaccounted_momentum_x_kg_m_s``): 2.87e-2 of the drive's impulse; rotational
+  1.5e-15 (the dashpot took 98 % of the impulse out by then).
 """
 
 from __future__ import annotations
@@ -130,3 +133,40 @@ def test_small_toml_keeps_the_flyers_momentum_to_its_end(tmp_path, law, capsys):
     at_end, largest = SMALL_DRIFT[law]
     assert abs(drift[-1]) < at_end, f"p / p0 - 1 = {drift[-1]:.4g} at the end"
     assert np.abs(drift).max() < largest, f"|p / p0 - 1| up to {np.abs(drift).max():.4g}"
+
+
+#: |unaccounted momentum| / the drive's impulse at the end of a released pulse whose wave
+#: the dashpot has taken in (the series column ``unaccounted_momentum_x_kg_m_s``)
+BALANCE = {
+    "seed": (1e-3, 3.2e-2),  # measured 2.87e-2: the seed law creates it
+    "rotational": (0.0, 1e-12),  # round-off
+}
+
+
+@pytest.mark.parametrize("law", list(BALANCE))
+def test_the_momentum_balance_closes_through_release_and_dashpot(law, capsys):
+    """One void under a 300 m/s, 3 ns pulse, an absorbing right end, 1500 steps (the
+    release, and the wave into the dashpot, come well before the end): x momentum −
+    initial − the drive's impulse (with the released piston's momentum) − the dashpot's
+    is round-off under the rotational law, and the seed law's created momentum
+    otherwise; the dashpot's impulse is not zero (the balance needs it)."""
+    sets = [*GEOMETRIES["one void"], "loading.velocity_m_s=300", f"model.law={law}"]
+    sets += ["loading.pulse_duration_s=3e-9", "loading.right_boundary='absorbing'"]
+    cfg = load_config(None, sets)
+    sim = Simulation(build_sample(cfg)[0], cfg)
+    assert sim.drive.release_step is not None and sim.drive.release_step < 1500
+    sim.advance(1500)
+    assert not sim.drive.held and sim.diagnostics()["broken_bonds"] > 100
+    from lsmshock.observables import Observed
+
+    o = Observed(sim)
+    impulse = sim.state.accumulator("impulse_x_n_s")
+    dashpot = sim.state.accumulator("dashpot_impulse_x_n_s")
+    assert dashpot < -0.01 * impulse  # the dashpot took momentum out
+    error = abs(o.unaccounted_momentum_x()) / impulse
+    say(
+        capsys,
+        f"{law}: |unaccounted momentum| / impulse = {error:.3g} (dashpot {dashpot / impulse:.3g})",
+    )
+    low, high = BALANCE[law]
+    assert low <= error < high, f"|unaccounted| / impulse = {error:.4g}"

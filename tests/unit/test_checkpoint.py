@@ -40,11 +40,19 @@ def stepped():
     return sim
 
 
-def _same(a, b):
+#: accumulators that checkpoints before the momentum balance did not keep (read as NaN)
+NOT_KEPT_BEFORE = ("dashpot_impulse_x_n_s", "dashpot_impulse_y_n_s")
+
+
+def _same(a, b, but=()):
     assert a.step == b.step
-    for name in ("u", "v", "f", "intact", "acc", "slot_power", "slot_energy", "stick"):
+    for name in ("u", "v", "f", "intact", "slot_power", "slot_energy", "stick"):
         x, y = getattr(a, name), getattr(b, name)
         assert x.dtype == y.dtype and np.array_equal(x, y), name
+    assert a.acc.dtype == b.acc.dtype
+    for name in ACC_DTYPE.names:
+        if name not in but:
+            assert np.array_equal(a.acc[name], b.acc[name]), name
     for name in ("cand", "offsets", "partners", "fast", "ref", "half_skin2"):
         assert np.array_equal(getattr(a.pairs, name), getattr(b.pairs, name)), name
     assert tuple(a.pairs.grid[:4]) == tuple(b.pairs.grid[:4])
@@ -69,7 +77,8 @@ def _as_version_1(state, with_pairs: bool) -> dict:
 def test_version_1_is_read_and_resumes_onto_the_same_trajectory(stepped):
     old = state_from_arrays(_as_version_1(stepped.state, with_pairs=True))
     assert old.acc.dtype == ACC_DTYPE
-    _same(stepped.state, old)
+    _same(stepped.state, old, but=NOT_KEPT_BEFORE)
+    assert all(np.isnan(old.acc[name][0]) for name in NOT_KEPT_BEFORE)
     cfg = stepped.cfg
     ahead, resumed = Simulation(stepped.sample, cfg), Simulation(stepped.sample, cfg)
     ahead.restore(stepped.state.copy())
@@ -91,3 +100,20 @@ def test_a_newer_version_is_refused(stepped):
     arrays = state_arrays(stepped.state, with_stick=False) | {"format_version": np.array(99)}
     with pytest.raises(CheckpointError, match="format 99 is newer"):
         state_from_arrays(arrays)
+
+
+def test_format_3_before_the_dashpot_impulse_reads_it_as_unknown(stepped):
+    """A format-3 checkpoint written before the dashpot's impulse was accumulated: every
+    other accumulator comes back as written, the dashpot's impulse as NaN (series.csv's
+    momentum balance then says unknown instead of being wrong), its last force 0."""
+    a = state_arrays(stepped.state, with_stick=False)
+    kept = [(n, ACC_DTYPE[n]) for n in ACC_DTYPE.names if not n.startswith("dashpot_")]
+    kept.insert(1, ("dashpot_j", ACC_DTYPE["dashpot_j"]))
+    old_acc = np.zeros(1, np.dtype(kept))
+    for name in old_acc.dtype.names:
+        old_acc[name] = stepped.state.acc[name]
+    back = state_from_arrays(a | {"acc": old_acc})
+    assert back.acc.dtype == ACC_DTYPE
+    _same(stepped.state, back, but=(*NOT_KEPT_BEFORE, "dashpot_fx_n", "dashpot_fy_n"))
+    assert all(np.isnan(back.acc[name][0]) for name in NOT_KEPT_BEFORE)
+    assert back.acc["dashpot_fx_n"][0] == back.acc["dashpot_fy_n"][0] == 0.0
