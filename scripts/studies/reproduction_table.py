@@ -8,7 +8,9 @@ the impulse the drive put into the sample by the end of the pulse (momentum_x of
 series.csv at ``loading.pulse_duration_s`` over the sample's cross-section W t, Pa s),
 the shielded length, voids collapsed of voids, the mean damage, where and when the SFS
 front stopped, the shielded boundary minus that stop, the energy left unaccounted at the
-end (of the work in plus the initial kinetic energy) and the wall time.
+end (of the work in plus the initial kinetic energy), the wall time, and the x momentum
+left unaccounted at the end (series.csv's ``unaccounted_momentum_x_kg_m_s``) over the
+impulse to the end of the pulse (empty for runs from before that column).
 docs/results/reproduction.csv holds these columns for the runs the page quotes.
 """
 
@@ -27,7 +29,7 @@ COLUMNS = [
     "run", "width_m", "porosity", "seed", "law", "friction_law", "loading",
     "impulse_pa_s", "shielded_length_m", "n_collapsed", "n_voids", "mean_damage",
     "sfs_stop_x0_m", "sfs_stop_time_s", "boundary_minus_sfs_stop_m",
-    "unaccounted_fraction", "wall_s",
+    "unaccounted_fraction", "wall_s", "momentum_unaccounted_fraction",
 ]  # fmt: skip
 
 
@@ -61,7 +63,16 @@ def row(run: Path) -> dict:
         "boundary_minus_sfs_stop_m": summary.get("boundary_minus_sfs_stop_m"),
         "unaccounted_fraction": round(float(end["unaccounted_energy_j"]) / energy_in, 4),
         "wall_s": round(float(status.get("wall_s", float("nan"))), 1),
+        "momentum_unaccounted_fraction": _momentum_error(end, at_tau),
     }
+
+
+def _momentum_error(end, at_tau) -> float | None:
+    """series.csv's unaccounted x momentum at the end over the impulse to the end of the
+    pulse (None for runs from before the column)."""
+    if "unaccounted_momentum_x_kg_m_s" not in end:
+        return None
+    return float(f"{float(end['unaccounted_momentum_x_kg_m_s']) / at_tau['momentum_x_kg_m_s']:.3g}")
 
 
 def main(argv: list[str]) -> None:
