@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from reference import bond_forces_ref, contact_ref
+from reference import bond_forces_ref, contact_ref, element_correction_ref
 
 from lsmshock.config import load_config
 from lsmshock.contact import NO_GRID, with_outputs
+from lsmshock.element_stress import element_correction
 from lsmshock.kernels.bonds import bond_energy, bond_forces, bond_virial, count_broken_slots
 from lsmshock.kernels.contact import contact_forces
 from lsmshock.kernels.integrate import velocity_sums
@@ -119,6 +120,32 @@ def test_bond_virial_matches_reference(net_and_sample):
                 r = net.spacing_m * net.directions[k] + d
                 ref[i] += [r[0] * fo[0], r[1] * fo[1], 0.5 * (r[0] * fo[1] + r[1] * fo[0])]
     assert np.allclose(out, ref, rtol=1e-12, atol=1e-30)
+
+
+@pytest.mark.parametrize("broken", [0.0, 0.2])
+def test_element_correction_matches_its_numpy_twin(net_and_sample, broken):
+    """kernels/element.py against tests/reference.py's triangle-by-triangle NumPy sum, on
+    a porous grained network with a random strain, intact and with 20 % of the bonds
+    broken (triangles with a broken bond drop out of both)."""
+    net, _ = net_and_sample
+    rng = np.random.default_rng(7)
+    u = rng.normal(scale=2e-9, size=(net.n, 2))
+    intact = net.intact0.copy()
+    if broken:
+        i, k = np.nonzero(net.neighbour >= 0)
+        cut = rng.random(len(i)) < broken
+        for a, kk in zip(i[cut], k[cut], strict=True):  # both ends of each cut bond
+            j = net.neighbour[a, kk]
+            intact[a] &= ~np.uint8(1 << kk)
+            intact[j] &= ~np.uint8(1 << ((kk + 3) % 6))
+    lam_mu = (7.0e10, 9.0e10)
+    got = element_correction(net, u, intact, lam_mu)
+    want = element_correction_ref(net, u, intact, lam_mu)
+    scale = np.abs(want).max()
+    assert scale > 0
+    assert np.allclose(got, want, rtol=1e-12, atol=1e-12 * scale)
+    if broken:  # some triangles dropped out: fewer particles get a correction
+        assert np.count_nonzero(np.abs(got).sum(axis=1)) < net.n
 
 
 def test_bond_energy_matches_half_u_k_u(net_and_sample):
