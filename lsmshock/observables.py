@@ -264,12 +264,14 @@ class Observed:
         return momentum_x(s.net, s.state, s.drive.not_driven)
 
     def unaccounted_momentum_x(self) -> float:
-        """p_x − p_x(0) − the drive's impulse − the dashpot's (kg m/s): zero but for
-        round-off where forces come in equal and opposite pairs (the rotational law,
-        contacts); the seed law's broken elements create momentum. NaN after resuming a
-        checkpoint that did not keep the dashpot's impulse."""
+        """p_x − p_x(0) − the drive's impulse − the released piston's momentum − the
+        dashpot's impulse (kg m/s): zero but for round-off where forces come in equal and
+        opposite pairs (the rotational law, contacts); the seed law's broken elements
+        create momentum. NaN after resuming a checkpoint that did not keep the dashpot's
+        impulse and the released momentum."""
         s = self.sim.state
         given = s.accumulator("impulse_x_n_s") + s.accumulator("dashpot_impulse_x_n_s")
+        given += s.accumulator("released_momentum_x_kg_m_s")
         return self.momentum_x - self.sim.momentum0_x - given
 
     def rear_velocity(self) -> float:
@@ -328,8 +330,8 @@ SERIES: tuple[Column, ...] = (
     ),
     Column(
         "unaccounted_momentum_x_kg_m_s",
-        "x momentum − initial − the drive's impulse − the dashpot's: round-off, and the "
-        "seed law's created momentum",
+        "x momentum − initial − the drive's impulse − the released piston's momentum − "
+        "the dashpot's impulse: round-off, and the seed law's created momentum",
         lambda o: o.unaccounted_momentum_x(),
     ),
     Column(

@@ -154,13 +154,13 @@ class Stepper:
     def release(self, state: State) -> None:
         """End the square pulse. The driven columns keep their velocity (v_p, or the
         plate's) and move freely; their kinetic energy ½ m Σ|v|² joins the work put in
-        and their momentum m Σ v the impulse (the drive gave them both; the energy and
-        momentum balances count only free particles)."""
+        (the drive gave it them; the energy balance counts only free particles) and their
+        momentum m Σ v is kept as ``released_momentum_*`` (the momentum balance's)."""
         d = self.drive.driven
         m = self.net.mass_kg
         state.acc["work_j"] += 0.5 * m * float(np.sum(state.v[d] ** 2))
-        state.acc["impulse_x_n_s"] += m * float(np.sum(state.v[d, 0]))
-        state.acc["impulse_y_n_s"] += m * float(np.sum(state.v[d, 1]))
+        state.acc["released_momentum_x_kg_m_s"] += m * float(np.sum(state.v[d, 0]))
+        state.acc["released_momentum_y_kg_m_s"] += m * float(np.sum(state.v[d, 1]))
         # nothing is driven now: the trapezoid of the next step must not reuse the
         # driven set's last force (it booked half of it into the impulse once more)
         state.acc["drive_fx_n"] = 0.0

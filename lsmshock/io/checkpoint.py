@@ -104,17 +104,27 @@ def read_v3(a: dict[str, np.ndarray]) -> State:
     return state
 
 
+#: accumulators of the momentum balance that older checkpoints lack (read as NaN)
+NOT_KEPT_BEFORE = (
+    "dashpot_impulse_x_n_s",
+    "dashpot_impulse_y_n_s",
+    "released_momentum_x_kg_m_s",
+    "released_momentum_y_kg_m_s",
+)
+
+
 def _accumulators(stored: np.ndarray) -> np.ndarray:
     """The accumulator record of this version from a stored one: the fields it holds;
-    the dashpot's impulse, which checkpoints before it lack, is NaN (unknown: the momentum
-    balance of series.csv then says so rather than being wrong), its last force 0."""
+    the momentum balance's (``NOT_KEPT_BEFORE``), which older checkpoints lack, NaN
+    (unknown: series.csv's balance then says so rather than being wrong), the dashpot's
+    last force 0."""
     names = stored.dtype.names
     if names == new_accumulators().dtype.names:
         return stored
     acc = new_accumulators()
     for name in names:
         acc[name] = stored[name]
-    for name in ("dashpot_impulse_x_n_s", "dashpot_impulse_y_n_s"):
+    for name in NOT_KEPT_BEFORE:
         if name not in names:
             acc[name] = np.nan
     return acc
@@ -139,7 +149,8 @@ def read_v1(a: dict[str, np.ndarray]) -> State:
     acc = new_accumulators()
     for k, name in enumerate(V1_ACC):
         acc[name] = a["acc"][k]
-    acc["dashpot_impulse_x_n_s"] = acc["dashpot_impulse_y_n_s"] = np.nan  # not kept then
+    for name in NOT_KEPT_BEFORE:  # not kept then
+        acc[name] = np.nan
     return read_v2({**a, "acc": acc})
 
 

@@ -191,7 +191,6 @@ ACC_DTYPE = np.dtype(
         ("dashpot_j", "f8"),  # energy absorbed by the dashpot boundary
         ("friction_j", "f8"),  # energy dissipated by contact friction
         ("impulse_x_n_s", "f8"),  # impulse given by the driven particles to the rest
-        # (+ their momentum when a pulse releases them: stepper.Stepper.release)
         ("impulse_y_n_s", "f8"),
         ("drive_fx_n", "f8"),  # force on the driven particles at the last step
         ("drive_fy_n", "f8"),
@@ -202,6 +201,9 @@ ACC_DTYPE = np.dtype(
         ("dashpot_impulse_y_n_s", "f8"),
         ("dashpot_fx_n", "f8"),  # the dashpot's force at the last step
         ("dashpot_fy_n", "f8"),
+        # the momentum the driven particles carried when a pulse released them
+        ("released_momentum_x_kg_m_s", "f8"),
+        ("released_momentum_y_kg_m_s", "f8"),
     ]
 )
 

@@ -16,8 +16,9 @@ thread count, tests/cli/test_run.py), bounds about 10 % above them:
 - configs/small.toml to its end (50 ns, a 300 m/s flyer): p / p0 − 1 = +1.71e-2 at the
   end, +2.6e-2 at its largest (20 ns); rotational below 1e-14 on every row;
 - one void, a 300 m/s 3 ns pulse into an absorbing end, 1500 steps (series.csv's
-  ``unaccounted_momentum_x_kg_m_s``): 2.87e-2 of the drive's impulse; rotational
-  1.5e-15 (the dashpot took 98 % of the impulse out by then).
+  ``unaccounted_momentum_x_kg_m_s``): 3.15e-2 of the drive's impulse; rotational
+  1.7e-15 (by then the dashpot took out 1.08 times the drive's impulse: the released
+  piston's momentum too).
 """
 
 from __future__ import annotations
@@ -138,7 +139,7 @@ def test_small_toml_keeps_the_flyers_momentum_to_its_end(tmp_path, law, capsys):
 #: |unaccounted momentum| / the drive's impulse at the end of a released pulse whose wave
 #: the dashpot has taken in (the series column ``unaccounted_momentum_x_kg_m_s``)
 BALANCE = {
-    "seed": (1e-3, 3.2e-2),  # measured 2.87e-2: the seed law creates it
+    "seed": (1e-3, 3.5e-2),  # measured 3.15e-2: the seed law creates it
     "rotational": (0.0, 1e-12),  # round-off
 }
 

@@ -8,6 +8,7 @@ import pytest
 from conftest import small_config
 
 from lsmshock.io.checkpoint import (
+    NOT_KEPT_BEFORE,
     V1_ACC,
     CheckpointError,
     load_checkpoint,
@@ -38,10 +39,6 @@ def stepped():
     sim.advance(200)
     assert sim.broken_counts()[0] > 0
     return sim
-
-
-#: accumulators that checkpoints before the momentum balance did not keep (read as NaN)
-NOT_KEPT_BEFORE = ("dashpot_impulse_x_n_s", "dashpot_impulse_y_n_s")
 
 
 def _same(a, b, but=()):
@@ -102,13 +99,14 @@ def test_a_newer_version_is_refused(stepped):
         state_from_arrays(arrays)
 
 
-def test_format_3_before_the_dashpot_impulse_reads_it_as_unknown(stepped):
-    """A format-3 checkpoint written before the dashpot's impulse was accumulated: every
-    other accumulator comes back as written, the dashpot's impulse as NaN (series.csv's
-    momentum balance then says unknown instead of being wrong), its last force 0."""
+def test_format_3_before_the_momentum_balance_reads_it_as_unknown(stepped):
+    """A format-3 checkpoint written before the momentum balance's accumulators: every
+    other accumulator comes back as written, the dashpot's impulse and the released
+    momentum as NaN (series.csv's balance then says unknown instead of being wrong), the
+    dashpot's last force 0."""
     a = state_arrays(stepped.state, with_stick=False)
-    kept = [(n, ACC_DTYPE[n]) for n in ACC_DTYPE.names if not n.startswith("dashpot_")]
-    kept.insert(1, ("dashpot_j", ACC_DTYPE["dashpot_j"]))
+    new = {*NOT_KEPT_BEFORE, "dashpot_fx_n", "dashpot_fy_n"}
+    kept = [(n, ACC_DTYPE[n]) for n in ACC_DTYPE.names if n not in new]
     old_acc = np.zeros(1, np.dtype(kept))
     for name in old_acc.dtype.names:
         old_acc[name] = stepped.state.acc[name]
