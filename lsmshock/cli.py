@@ -19,6 +19,7 @@ from lsmshock.cli_common import (
     AnalysisSetOption,
     ConfigsArg,
     SetOption,
+    ThreadsOption,
     check_threads,
     err,
     load,
@@ -136,14 +137,7 @@ def run_cmd(
     resume: Annotated[
         bool, typer.Option(help="Continue an interrupted run from its last checkpoint.")
     ] = False,
-    threads: Annotated[
-        int | None,
-        typer.Option(
-            min=1,
-            help="Numba threads [default: the CPUs this process may use, at most "
-            "SLURM_CPUS_PER_TASK].",
-        ),
-    ] = None,
+    threads: ThreadsOption = None,
 ) -> None:
     """Run the lattice-spring shock simulation of a config into its own directory.
 

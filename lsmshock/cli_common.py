@@ -27,6 +27,13 @@ AnalysisSetOption = Annotated[
         "repeatable; the run's other keys are fixed).",
     ),
 ]
+ThreadsOption = Annotated[
+    int | None,
+    typer.Option(
+        min=1,
+        help="Numba threads [default: the CPUs this process may use, at most SLURM_CPUS_PER_TASK].",
+    ),
+]
 ConfigsArg = Annotated[
     list[Path],
     typer.Argument(

@@ -10,7 +10,14 @@ from typing import Annotated
 
 import typer
 
-from lsmshock.cli_common import EXIT_BAD_INPUT, SetOption, check_threads, err, load
+from lsmshock.cli_common import (
+    EXIT_BAD_INPUT,
+    SetOption,
+    ThreadsOption,
+    check_threads,
+    err,
+    load,
+)
 
 
 def validate_cmd(
@@ -37,14 +44,7 @@ def validate_cmd(
     overwrite: Annotated[
         bool, typer.Option(help="Replace files in an existing directory.")
     ] = False,
-    threads: Annotated[
-        int | None,
-        typer.Option(
-            min=1,
-            help="Numba threads [default: the CPUs this process may use, at most "
-            "SLURM_CPUS_PER_TASK].",
-        ),
-    ] = None,
+    threads: ThreadsOption = None,
     plot: Annotated[bool, typer.Option(help="Draw validation.png.")] = True,
 ) -> None:
     """Elastic validation (the source's §2.3): E and G of dense and porous samples.
