@@ -24,8 +24,8 @@ import numpy as np
 from numba import prange
 
 from lsmshock.kernels import njit
+from lsmshock.springs import TRI_LEFT, TRI_RIGHT  # the tri-mask bits
 
-TRI_LEFT, TRI_RIGHT = 1, 2  # springs.py's tri-mask bits
 #: per kind (up, down): the owner's slots to corners 1 and 2, the base slot of each corner,
 #: the slot from corner c back to the owner (corner 0 itself: -1), the owner's tri bit
 KIND_SLOTS = np.array([[0, 1], [5, 0]], np.int64)
