@@ -10,7 +10,8 @@ displacement gradient), d_k = u_j − u_c, r_k = l n_k + d_k, S_{k,T} the bond's
 with that triangle alone. Each particle gathers the w of the six triangles it is a corner
 of, in a fixed order (up triangles as corner 0, 1, 2, then down ones), so no two threads
 write one particle and the result does not depend on the thread count; a triangle's τ
-is computed at each of its corners (three times: cheaper than a scatter's atomics).
+is computed at each of its corners (three times, instead of a scatter that two threads
+could write at once).
 
 Triangles: "up" (o, n_0(o), n_1(o)) and "down" (o, n_5(o), n_0(o)), o its corner 0. Corner
 c of a kind reaches its two triangle neighbours through slots base[c] (left) and

@@ -32,6 +32,7 @@ from conftest import run_rows
 
 from lsmshock.config import load_config
 from lsmshock.io.sample_h5 import read_sample
+from lsmshock.observables import Observed
 from lsmshock.sample import build_sample
 from lsmshock.sample.lattice import REGION_FLYER
 from lsmshock.scenes import GEOMETRIES
@@ -158,8 +159,6 @@ def test_the_momentum_balance_closes_through_release_and_dashpot(law, capsys):
     assert sim.drive.release_step is not None and sim.drive.release_step < 1500
     sim.advance(1500)
     assert not sim.drive.held and sim.diagnostics()["broken_bonds"] > 100
-    from lsmshock.observables import Observed
-
     o = Observed(sim)
     impulse = sim.state.accumulator("impulse_x_n_s")
     dashpot = sim.state.accumulator("dashpot_impulse_x_n_s")
