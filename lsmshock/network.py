@@ -90,6 +90,7 @@ class Network:
             ks_break=self.rot_ks_break,
             inertia=self.inertia_kg_m2,
             work=np.zeros((self.n if self.rotational else 0, 3, 4)),
+            half=np.zeros((self.n if self.rotational else 0, 2)),
         )
 
     @property

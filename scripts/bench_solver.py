@@ -273,10 +273,10 @@ def run_size(n: float, args, last: bool) -> None:
                 f"{len(sim.state.pairs.cand)} candidates"
             )
             emit(rec)
-            if last and scene != "porous" and args.law == "seed":  # the seed kernels
+            if last and scene != "porous":  # each kernel alone
                 splits.append(kernel_split(sim, scene, t, wall / args.steps))
                 emit(splits[-1])
-        if splits:
+        if splits and args.law == "seed":  # the bound is the seed kernel's traffic
             emit(bond_bound(sim, scene, args.bw, splits))
         if scene == "dense" and not args.no_lammps:
             lammps_rounds(sample, cfg, n, args)

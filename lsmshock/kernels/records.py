@@ -82,7 +82,8 @@ class SpringLaw(NamedTuple):
     its bending stiffness, ks_break (N/m) the shear stiffness the break criterion
     weighs the shear with (w ks, ``model.break_shear_weight``), inertia (kg m²) a
     particle's moment of inertia m l² / 8 (zeros under the seed law); work (n, 3, 4) f8
-    the rotational kernel's scratch, one row per bond (size 0 under the seed law).
+    the rotational kernel's scratch, one row per bond, and half (n, 2) f8 its
+    (cos θ/2, sin θ/2) per particle (both size 0 under the seed law).
     """
 
     rotational: bool
@@ -92,6 +93,7 @@ class SpringLaw(NamedTuple):
     ks_break: float
     inertia: float
     work: np.ndarray
+    half: np.ndarray
 
 
 class ContactLaw(NamedTuple):

@@ -27,9 +27,20 @@ What it held joins ``p.fracture`` (J, cumulative, half at each end): ½ kn ⟨δ
 contact of the broken pair takes over unchanged (kernels/contact.py: f = kn (l − r),
 the same kn, so neither the force nor the energy jumps at the break).
 
-The two ends of a bond compute bitwise-equal δn, γ, Δθ² (r_ji = −r_ij exactly, the
-products in α are the same products, θ_i + θ_j commutes), so they agree on a break
-without talking to each other, as in kernels/bonds.py.
+How γ is computed: α − (θ_i + θ_j)/2 is the angle of r in the bond's own frame, the
+unit vector e = n_k turned by θ̄ = θ_i/2 + θ_j/2, so γ = atan2(e × r, e · r), already in
+(−π, π]; cos θ̄ and sin θ̄ come from each particle's (cos θ/2, sin θ/2) (``law.half``,
+written once a step by ``fill_half``) by the angle-sum formulas. An intact bond's γ is
+small (at most √(2 U_s / ks_break) / l, 0.016 rad with the shipped energies), so the
+atan2 is a six-term series there (to 1/32 rad), and so are cos θ/2, sin θ/2 of a particle that has
+barely turned (``atan_small``, ``half_turn``): the same numbers as the trigonometric
+functions to round-off, at a fraction of their cost (docs/performance.md, "The rotational
+kernel's trigonometry"). The NumPy twin (tests/reference.py) takes the definition
+literally: absolute atan2 of r minus φ0, minus θ̄, wrapped.
+
+The two ends of a bond compute bitwise-equal δn, γ, Δθ² (r_ji = −r_ij and e_ji = −e_ij
+exactly, so e · r and e × r are the same products; θ_i + θ_j and the angle sums commute),
+so they agree on a break without talking to each other, as in kernels/bonds.py.
 """
 
 from __future__ import annotations
@@ -41,26 +52,68 @@ from numba import prange
 
 from lsmshock.kernels import njit
 
-TWO_PI = 2.0 * math.pi
+#: |angle| (rad) up to which the series below replace the trigonometric functions: the
+#: first omitted terms there are below 1e-18 of the result (t¹³/13 for atan up to 1/32,
+#: x¹⁰/10! and x¹¹/11! for cos and sin up to 1/16), under the functions' own round-off
+#: (about 1e-16).
+ATAN_SMALL = 0.03125
+SMALL = 0.0625
+A3, A5, A7, A9, A11 = -1 / 3, 1 / 5, -1 / 7, 1 / 9, -1 / 11
+C2, C4, C6, C8 = -1 / 2, 1 / 24, -1 / 720, 1 / 40320
+S3, S5, S7, S9 = -1 / 6, 1 / 120, -1 / 5040, 1 / 362880
 
 
 @njit(inline=True)
-def wrap(x):
-    """x − 2π round(x / 2π), in [−π, π] (rad)."""
-    return x - TWO_PI * math.floor(x / TWO_PI + 0.5)
+def atan_small(y, x):
+    """atan2(y, x) (rad): t − t³/3 + … − t¹¹/11 with t = y / x where x > 0 and |y| ≤ x/32,
+    math.atan2 elsewhere."""
+    if x > 0.0 and abs(y) <= ATAN_SMALL * x:
+        t = y / x
+        z = t * t
+        return t + t * z * (A3 + z * (A5 + z * (A7 + z * (A9 + z * A11))))
+    return math.atan2(y, x)
 
 
 @njit(inline=True)
-def bond_state(u, theta, dirs, l, i, j, k):
+def half_turn(theta):
+    """(cos θ/2, sin θ/2): their Taylor series to x⁸ and x⁹ (x = θ/2) where |x| ≤ 1/16,
+    math.cos and math.sin elsewhere."""
+    x = 0.5 * theta
+    if abs(x) <= SMALL:
+        z = x * x
+        c = 1.0 + z * (C2 + z * (C4 + z * (C6 + z * C8)))
+        return c, x + x * z * (S3 + z * (S5 + z * (S7 + z * S9)))
+    return math.cos(x), math.sin(x)
+
+
+@njit(parallel=True)
+def fill_half(theta, half):
+    """(cos θ/2, sin θ/2) of every particle into ``half`` (n, 2)."""
+    for i in prange(theta.shape[0]):
+        c, s = half_turn(theta[i])
+        half[i, 0] = c
+        half[i, 1] = s
+
+
+@njit(inline=True)
+def bond_state(u, theta, half, dirs, l, i, j, k):
     """(r_x, r_y, |r|, δn, δs, Δθ) of the bond in slot k of particle i, neighbour j
-    (m, m, m, m, m, rad): r = l n_k + u_j − u_i."""
+    (m, m, m, m, m, rad): r = l n_k + u_j − u_i, γ = atan2(e × r, e · r) with e = n_k
+    turned by θ_i/2 + θ_j/2 (``half`` from ``fill_half``: module docstring)."""
     nx = dirs[k, 0]
     ny = dirs[k, 1]
     rx = l * nx + (u[j, 0] - u[i, 0])
     ry = l * ny + (u[j, 1] - u[i, 1])
     dist = math.sqrt(rx * rx + ry * ry)
-    alpha = math.atan2(nx * ry - ny * rx, nx * rx + ny * ry)
-    gamma = wrap(alpha - 0.5 * (theta[i] + theta[j]))
+    ci = half[i, 0]
+    si = half[i, 1]
+    cj = half[j, 0]
+    sj = half[j, 1]
+    c = ci * cj - si * sj  # cos(θ_i/2 + θ_j/2)
+    s = si * cj + ci * sj  # sin(θ_i/2 + θ_j/2)
+    ex = c * nx - s * ny
+    ey = s * nx + c * ny
+    gamma = atan_small(ex * ry - ey * rx, ex * rx + ey * ry)
     return rx, ry, dist, dist - l, l * gamma, theta[j] - theta[i]
 
 
@@ -68,8 +121,9 @@ def bond_state(u, theta, dirs, l, i, j, k):
 def bond_force(rx, ry, dist, dn, ds, kn, ks, l):
     """F_i (N) of a bond with current vector r, normal stretch ``dn`` and shear ``ds``:
     kn δn n + ks l δs / |r| s = a r + c (−r_y, r_x)."""
-    a = kn * dn / dist
-    c = ks * l * ds / (dist * dist)
+    inv = 1.0 / dist
+    a = kn * dn * inv
+    c = ks * l * ds * inv * inv
     return a * rx - c * ry, a * ry + c * rx
 
 
@@ -112,14 +166,16 @@ def rotational_forces(p, b, law, dt):
     kb = law.kb
     ks_break = law.ks_break
     work = law.work
+    half = law.half
     n = u.shape[0]
+    fill_half(theta, half)
     for i in prange(n):  # pass 1: each bond once, at the end whose slot k < 3 holds it
         released = 0.0
         bits = intact[i]
         for k in range(3):
             if (bits >> k) & 1:
                 j = nbr[i, k]
-                rx, ry, dist, dn, ds, dth = bond_state(u, theta, dirs, l, i, j, k)
+                rx, ry, dist, dn, ds, dth = bond_state(u, theta, half, dirs, l, i, j, k)
                 dnp = max(dn, 0.0)
                 t2 = thr2[0, 0] if uniform_thr else thr2[i, k]
                 tearing = kn * dnp * dnp + ks_break * ds * ds  # 2 U_break
@@ -129,11 +185,11 @@ def rotational_forces(p, b, law, dt):
                     bits &= ~np.uint8(1 << k)
                     # lost at the break: all but the compressive normal force (the contact's)
                     lx, ly = bond_force(rx, ry, dist, dnp, ds, kn, ks, l)
-                    half = 0.25 * (kn * dnp * dnp + ks * ds * ds + kb * dth * dth)
+                    share = 0.25 * (kn * dnp * dnp + ks * ds * ds + kb * dth * dth)
                     mine = lx * v[i, 0] + ly * v[i, 1] + (m_shear + m_bend) * omega[i]
                     theirs = -(lx * v[j, 0] + ly * v[j, 1]) + (m_shear - m_bend) * omega[j]
-                    released += half + 0.5 * dt * mine
-                    work[i, k, 0] = half + 0.5 * dt * theirs
+                    released += share + 0.5 * dt * mine
+                    work[i, k, 0] = share + 0.5 * dt * theirs
                     work[i, k, 1] = np.nan  # broke this step
                 else:
                     fx, fy = bond_force(rx, ry, dist, dn, ds, kn, ks, l)
@@ -185,12 +241,14 @@ def rotational_energy(p, b, law, out):
     kn = law.kn
     ks = law.ks
     kb = law.kb
+    half = law.half
+    fill_half(theta, half)
     for i in prange(u.shape[0]):
         e = 0.0
         bits = intact[i]
         for k in range(6):
             if (bits >> k) & 1:
-                _, _, _, dn, ds, dth = bond_state(u, theta, dirs, l, i, nbr[i, k], k)
+                _, _, _, dn, ds, dth = bond_state(u, theta, half, dirs, l, i, nbr[i, k], k)
                 e += 0.25 * (kn * dn * dn + ks * ds * ds + kb * dth * dth)
         out[i] = e
 
@@ -208,6 +266,8 @@ def rotational_virial(p, b, law, out):
     l = b.spacing
     kn = law.kn
     ks = law.ks
+    half = law.half
+    fill_half(theta, half)
     for i in prange(u.shape[0]):
         sxx = 0.0
         syy = 0.0
@@ -215,7 +275,7 @@ def rotational_virial(p, b, law, out):
         bits = intact[i]
         for k in range(6):
             if (bits >> k) & 1:
-                rx, ry, dist, dn, ds, _ = bond_state(u, theta, dirs, l, i, nbr[i, k], k)
+                rx, ry, dist, dn, ds, _ = bond_state(u, theta, half, dirs, l, i, nbr[i, k], k)
                 fx, fy = bond_force(rx, ry, dist, dn, ds, kn, ks, l)
                 sxx += rx * fx
                 syy += ry * fy

@@ -67,10 +67,27 @@ def test_constants_are_the_energy_equivalent_ones():
     assert (kn, ks) == (pytest.approx(1.809e5, rel=1e-3), pytest.approx(5.93e4, rel=1e-3))
 
 
-@pytest.mark.parametrize("scale", [1e-3, 0.05])
+def test_the_series_are_the_trigonometric_functions_to_round_off():
+    """atan_small and half_turn (the kernel's short cuts for small angles) against math's
+    atan2, cos and sin on both sides of the 1/32 and 1/16 rad where they switch: at most 2
+    ulp apart of the larger of the result and the angle."""
+    edges = [kr.ATAN_SMALL, -kr.ATAN_SMALL, kr.SMALL, -kr.SMALL, 1e-300, 0.0]
+    t = np.concatenate([np.linspace(-0.2, 0.2, 4001), edges])
+    for y, x in [(t, np.ones_like(t)), (3.7 * t, np.full_like(t, 3.7)), (t, -np.ones_like(t))]:
+        got = np.array([kr.atan_small(a, b) for a, b in zip(y, x, strict=True)])
+        want = np.arctan2(y, x)
+        assert np.all(np.abs(got - want) <= 2 * np.spacing(np.abs(want))), "atan"
+    for th in np.concatenate([2 * t, [7.0, -7.0, 2 * kr.SMALL * (1 + 1e-15)]]):
+        c, s = kr.half_turn(th)
+        assert abs(c - math.cos(th / 2)) <= 2 * np.spacing(1.0)
+        assert abs(s - math.sin(th / 2)) <= 2 * np.spacing(abs(th / 2))
+
+
+@pytest.mark.parametrize("scale", [1e-3, 0.05, 0.3])
 def test_kernel_matches_the_numpy_twin(scale):
-    """Forces, moments and energy of random displacements and rotations, small and large,
-    to 1e-12 of kn l (forces), kn l² (moments) and of the energy."""
+    """Forces, moments and energy of random displacements and rotations, small and large
+    (at 0.3 most particles have turned past the 1/16 rad of the series and many bonds'
+    shear too), to 1e-12 of kn l (forces), kn l² (moments) and of the energy."""
     net, st, _ = disc("rotational")
     rng = np.random.default_rng(3)
     l, law = net.spacing_m, net.spring_law
