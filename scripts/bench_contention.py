@@ -3,7 +3,8 @@ side, each on ``--threads`` threads, with libgomp's barriers spinning (OMP_WAIT_
 unset, libgomp's default, as before lsmshock/threads.py) and sleeping (PASSIVE, the
 package's default).
 
-    python scripts/bench_contention.py [--steps 2000] [--threads 2] [--rounds 2]
+    python scripts/bench_contention.py [--steps 2000] [--threads 2] [--rounds 2] \
+        [--partner copy|busy]
 
 Each measurement is a fresh process (the policy is read when libgomp loads) that builds
 the sample, compiles with a 20-step advance, then times ``sim.advance(steps)``. Prints one
@@ -11,7 +12,10 @@ JSON record per (policy, alone | pair, round): the wall time and steps/s of each
 and at the end the share per policy, the median of (pair rate / alone rate of the same
 round): 0.5 is a fair split of the cores, below it the runs hurt each other. The state
 hash of every process is printed too: the policy must not change the result. Nothing
-else should run meanwhile.
+else should run meanwhile. ``--partner busy`` puts one single-threaded busy loop (a Python
+process spinning on the clock, the load of any other program) beside one run instead of
+a second copy: the run's fair share is then (cores − 1) / cores of its rate alone when it
+uses all the cores, 0.5 here.
 """
 
 from __future__ import annotations
@@ -56,6 +60,19 @@ def launch(policy: str, steps: int, threads: int, config: Path) -> subprocess.Po
     return subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, text=True)
 
 
+BUSY = "import time\nwhile True:\n    time.perf_counter()\n"
+
+
+def beside_busy(policy: str, steps: int, threads: int, config: Path) -> list[dict]:
+    """One run beside a busy loop on one core, the loop started first and killed after."""
+    busy = subprocess.Popen([sys.executable, "-c", BUSY])
+    try:
+        return collect([launch(policy, steps, threads, config)])
+    finally:
+        busy.kill()
+        busy.wait()
+
+
 def collect(procs: list[subprocess.Popen]) -> list[dict]:
     out = []
     for p in procs:
@@ -72,6 +89,10 @@ def main() -> int:
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--config", type=Path, default=ROOT / "configs" / "small.toml")
+    ap.add_argument(
+        "--partner", choices=["copy", "busy"], default="copy",
+        help="what runs beside: a second copy of the run, or a 1-thread busy loop",
+    )  # fmt: skip
     args = ap.parse_args()
     shares: dict[str, list[float]] = defaultdict(list)
     hashes = set()
@@ -79,7 +100,11 @@ def main() -> int:
         order = POLICIES if r % 2 == 0 else POLICIES[::-1]
         for policy in order:
             (alone,) = collect([launch(policy, args.steps, args.threads, args.config)])
-            pair = collect([launch(policy, args.steps, args.threads, args.config) for _ in "ab"])
+            if args.partner == "busy":
+                pair = beside_busy(policy, args.steps, args.threads, args.config)
+            else:
+                pair = [launch(policy, args.steps, args.threads, args.config) for _ in "ab"]
+                pair = collect(pair)
             for mode, recs in (("alone", [alone]), ("pair", pair)):
                 hashes.update(rec.pop("sha") for rec in recs)
                 print(json.dumps({"policy": policy, "mode": mode, "round": r + 1, "runs": recs}))
@@ -93,6 +118,7 @@ def main() -> int:
                 "summary": summary,
                 "threads": args.threads,
                 "steps": args.steps,
+                "partner": args.partner,
                 "distinct_state_hashes": len(hashes),
             }
         )
