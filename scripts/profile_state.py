@@ -20,10 +20,7 @@ from pathlib import Path
 
 import numba
 
-from lsmshock.config import load_config
-from lsmshock.io.checkpoint import load_checkpoint
-from lsmshock.io.sample_h5 import read_sample
-from lsmshock.solver import Simulation
+from lsmshock.workflows.run import simulation_at_checkpoint
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_solver import kernel_split, log, measure_sim  # noqa: E402
@@ -31,11 +28,7 @@ from bench_solver import kernel_split, log, measure_sim  # noqa: E402
 
 def profile(run_dir: Path, steps: int, threads: int, repeat: int) -> dict:
     numba.set_num_threads(threads)
-    sample = read_sample(run_dir / "sample.h5")
-    cfg = load_config(run_dir / "config.toml")
-    state, _ = load_checkpoint(run_dir / "checkpoint.npz")
-    sim = Simulation(sample, cfg)
-    sim.restore(state)
+    sim = simulation_at_checkpoint(run_dir)
     t_s = sim.time_s
     wall, rebuilds = measure_sim(sim, steps, warmup=10, repeat=repeat)
     rec = kernel_split(sim, str(run_dir), threads, wall / steps)

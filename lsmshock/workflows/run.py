@@ -289,3 +289,14 @@ def _check_resumable(cfg: Config, out: Path) -> None:
             f"the config differs from {out / 'config.toml'}; a run resumes "
             f"only with the config it started with"
         )
+
+
+def simulation_at_checkpoint(run_dir: Path, overrides: list[str] | None = None) -> Simulation:
+    """A Simulation of a run directory's sample.h5 and config.toml (with ``overrides``,
+    ``--set`` style), restored to its checkpoint.npz: the state a study or a benchmark
+    times (scripts/profile_state.py)."""
+    run_dir = Path(run_dir)
+    cfg = load_config(run_dir / "config.toml", overrides)
+    sim = Simulation(read_sample(run_dir / "sample.h5"), cfg)
+    sim.restore(load_checkpoint(run_dir / "checkpoint.npz")[0])
+    return sim

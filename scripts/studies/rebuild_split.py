@@ -19,11 +19,8 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from lsmshock.config import load_config
-from lsmshock.io.checkpoint import load_checkpoint
-from lsmshock.io.sample_h5 import read_sample
 from lsmshock.kernels import pairs as kp
-from lsmshock.solver import Simulation
+from lsmshock.workflows.run import simulation_at_checkpoint
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -33,9 +30,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--rounds", type=int, default=3)
     args = ap.parse_args(argv)
     numba.set_num_threads(args.threads)
-    run = args.run_dir
-    sim = Simulation(read_sample(run / "sample.h5"), load_config(run / "config.toml"))
-    sim.restore(load_checkpoint(run / "checkpoint.npz")[0])
+    sim = simulation_at_checkpoint(args.run_dir)
     net, p, policy = sim.net, sim.state.particles, sim.stepper.pair_policy
     pairs = policy.build(net, p, sim.state.acc.copy())  # compiles; the list the parts see
     cand = pairs.cand

@@ -20,11 +20,8 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from lsmshock.config import load_config
-from lsmshock.io.checkpoint import load_checkpoint
-from lsmshock.io.sample_h5 import read_sample
 from lsmshock.kernels import contact as kc
-from lsmshock.solver import Simulation
+from lsmshock.workflows.run import simulation_at_checkpoint
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -34,9 +31,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--rounds", type=int, default=2)
     args = ap.parse_args(argv)
     numba.set_num_threads(args.threads)
-    run = args.run_dir
-    sim = Simulation(read_sample(run / "sample.h5"), load_config(run / "config.toml"))
-    sim.restore(load_checkpoint(run / "checkpoint.npz")[0])
+    sim = simulation_at_checkpoint(args.run_dir)
     state = sim.state.copy()
     p, law, bonds = state.particles, sim.stepper.law, sim.net.record
     low_half = bonds._replace(intact0=bonds.intact0 & np.uint8(0b000111))

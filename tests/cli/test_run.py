@@ -19,7 +19,7 @@ from lsmshock.io.frames_h5 import frame_count, read_frame
 from lsmshock.io.outdir import prepare_dir
 from lsmshock.io.run_dir import RUN_FILES
 from lsmshock.observables import SERIES_COLUMNS
-from lsmshock.workflows.run import run_directory
+from lsmshock.workflows.run import run_directory, simulation_at_checkpoint
 from lsmshock.workflows.sample_dir import write_sample_dir
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -96,6 +96,15 @@ def test_interrupt_then_resume_is_bitwise_identical(tmp_path, reference_run):
     with (tmp_path / "run" / "series.csv").open() as fh:
         steps = [int(r["step"]) for r in csv.DictReader(fh)]
     assert steps == sorted(set(steps))  # no row written twice
+
+
+def test_a_run_directory_reopens_at_its_checkpoint(reference_run):
+    """simulation_at_checkpoint (what the profiling scripts time) gives the run's final
+    state: the same step and state hash as run.json's."""
+    out, ref = reference_run
+    sim = simulation_at_checkpoint(out)
+    assert sim.step == ref.summary["step"]
+    assert sim.state_sha256() == ref.summary["state_sha256"]
 
 
 def test_one_and_two_threads_give_the_same_state(tmp_path, reference_run):
