@@ -30,7 +30,7 @@ class TimeStepTooLarge(ValueError):
 
 def time_step(net: Network, cfg: Config) -> float:
     """Δt (s): run.dt_s, or run.dt_safety x the stability bound (docs/model.md §7); refused
-    past the bound, or past the friction cap's time (kernels/contact.py)."""
+    past the bound, or (with friction) past the friction cap's time (kernels/contact.py)."""
     bound = net.stable_dt()
     if cfg.run.dt_s is not None:
         if cfg.run.dt_s > bound:
@@ -44,7 +44,7 @@ def time_step(net: Network, cfg: Config) -> float:
         dt = cfg.run.dt_safety * bound
     c = cfg.contact
     cap_time_s = c.friction_cap_time * bound
-    if dt > cap_time_s * (1 + 1e-12):
+    if c.friction > 0 and dt > cap_time_s * (1 + 1e-12):  # no friction: no cap to outrun
         raise TimeStepTooLarge(
             f"dt = {dt:.4g} s (run.dt_s / run.dt_safety) exceeds contact."
             f"friction_cap_time = {c.friction_cap_time:g} x the bound "

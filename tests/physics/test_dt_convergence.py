@@ -59,3 +59,8 @@ def test_a_step_longer_than_the_friction_cap_time_is_refused_naming_both_keys():
     ok = load_config(SMALL, ["run.dt_safety=0.9"])
     sim = Simulation(build_sample(ok)[0], ok)
     assert sim.dt_s == pytest.approx(0.9 * sim.dt_bound_s)
+    # without friction there is no cap to outrun: the same step is accepted
+    frictionless = ["run.dt_safety=0.95", "contact.friction_cap_time=0.9", "contact.friction=0"]
+    free = load_config(SMALL, frictionless)
+    sim = Simulation(build_sample(free)[0], free)
+    assert sim.dt_s == pytest.approx(0.95 * sim.dt_bound_s)
