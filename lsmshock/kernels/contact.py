@@ -31,6 +31,10 @@ from numba import prange
 
 from lsmshock.kernels import njit
 
+#: particles per block of slot_contacts' power sum (fixed, so the sum does not depend on
+#: the thread count)
+SUM_BLOCK = 4096
+
 
 @njit(inline=True)
 def pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing):
@@ -149,8 +153,9 @@ def slot_contacts(p, b, law, slots, virial, want_virial, dt, advance):
     the friction power (W, half per pair) and contact energy (J, half per pair) of each
     particle with a broken bond into ``slots.power`` and ``slots.energy`` (and with
     ``want_virial`` Σ_j r_ij ⊗ f_ij as (xx, yy, xy) into ``virial`` (n, 3)); returns the
-    total power, summed serially after the parallel loop so that it is the same for any
-    thread count (a prange reduction's order follows the threads).
+    total power, summed per block of ``SUM_BLOCK`` particles in index order and then over
+    the blocks, so that it is the same for any thread count (a prange reduction's order
+    follows the threads) without a serial pass over all particles.
 
     Friction: with ``law.kt`` = 0 the capped law of ``pair_force``. With ``kt`` > 0 a
     spring-slider with memory (contact.friction_law = "spring"): ``slots.stick[i, k]`` (m) is
@@ -190,23 +195,30 @@ def slot_contacts(p, b, law, slots, virial, want_virial, dt, advance):
     omega = p.omega
     moment = p.moment
     spin = omega.shape[0] > 0
-    for i in prange(u.shape[0]):
-        lost = np.int64(intact0[i]) & ~np.int64(intact[i])
-        if lost == 0:
-            continue
-        fx, fy, mz, pw, en = _slot_particle(
-            i, lost, u, v, omega, nbr, dirs, kn, mu, c_cap, spacing, virial, want_virial,
-            stick, kt, dt, advance,
-        )  # fmt: skip
-        f[i, 0] += fx
-        f[i, 1] += fy
-        if spin:
-            moment[i] += mz
-        power[i] = pw
-        energy[i] = en
+    n = u.shape[0]
+    blocks = (n + SUM_BLOCK - 1) // SUM_BLOCK
+    partial = np.empty(blocks)
+    for blk in prange(blocks):
+        block_power = 0.0
+        for i in range(blk * SUM_BLOCK, min(n, (blk + 1) * SUM_BLOCK)):
+            lost = np.int64(intact0[i]) & ~np.int64(intact[i])
+            if lost == 0:
+                continue
+            fx, fy, mz, pw, en = _slot_particle(
+                i, lost, u, v, omega, nbr, dirs, kn, mu, c_cap, spacing, virial,
+                want_virial, stick, kt, dt, advance,
+            )  # fmt: skip
+            f[i, 0] += fx
+            f[i, 1] += fy
+            if spin:
+                moment[i] += mz
+            power[i] = pw
+            energy[i] = en
+            block_power += pw
+        partial[blk] = block_power
     total = 0.0
-    for i in range(power.shape[0]):  # serial: the same sum for 1 and 2 threads
-        total += power[i]
+    for blk in range(blocks):  # the blocks are fixed by n: the same sum for any threads
+        total += partial[blk]
     return total
 
 

@@ -348,6 +348,39 @@ def test_slot_contacts_match_reference(net_and_sample):
     assert total == pytest.approx(power.sum()) and total > 0 and np.all(energy >= 0)
 
 
+def test_slot_contacts_power_sum_is_the_same_for_any_thread_count():
+    """The friction power slot_contacts returns is summed per fixed block of particles
+    (kernels/contact.py SUM_BLOCK), so on a sample of several blocks it is the same bit for
+    bit on 1 and 2 threads, and the sum of the per-particle powers to round-off."""
+    import numba
+
+    from lsmshock.kernels.contact import SUM_BLOCK, slot_contacts
+
+    cfg = load_config(None, ["lattice.length_m=200e-6", "lattice.width_m=100e-6"])
+    net = build_network(build_sample(cfg)[0], cfg)
+    assert net.n > 4 * SUM_BLOCK
+    rng = np.random.default_rng(9)
+    u = rng.normal(scale=0.05 * net.spacing_m, size=(net.n, 2))
+    v = rng.normal(size=(net.n, 2))
+    intact = net.intact0 & rng.integers(0, 64, net.n).astype(np.uint8)
+    law = ContactLaw(kn=net.contact_kn, mu=0.3, c_cap=1e-3, kt=0.0)
+    totals, forces = [], []
+    for threads in (1, 2, 1):
+        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+        f = np.zeros((net.n, 2))
+        power = np.zeros(net.n)
+        slots = SlotContacts(power=power, energy=np.zeros(net.n), stick=np.zeros((net.n, 6)))
+        p = particles(u, intact, f, v)
+        totals.append(
+            slot_contacts(p, net.record, law, slots, np.zeros((1, 3)), False, 1e-11, True)
+        )
+        forces.append(f)
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    assert totals[0] == totals[1] == totals[2] and totals[0] > 0
+    assert np.array_equal(forces[0], forces[1])
+    assert totals[0] == pytest.approx(power.sum(), rel=1e-13)
+
+
 def test_kick_drift_matches_reference_and_flushes_subnormal_tails():
     from lsmshock.kernels.integrate import kick_drift
 
