@@ -32,7 +32,8 @@ from numba import prange
 from lsmshock.kernels import njit
 
 #: particles per block of slot_contacts' power sum (fixed, so the sum does not depend on
-#: the thread count)
+#: the thread count; a block is also the unit the threads share, so a sample of fewer
+#: than 2 x SUM_BLOCK particles runs that kernel on one thread)
 SUM_BLOCK = 4096
 
 

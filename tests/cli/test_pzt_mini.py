@@ -79,7 +79,8 @@ def checkpoint_arrays(out: Path) -> dict:
 
 
 #: the friction ledger: kernels/contact.py::slot_contacts sums the friction power of the
-#: broken bonds in a parallel reduction, whose order follows the thread count
+#: broken bonds per fixed block of particles, in an order that does not follow the thread
+#: count (a parallel reduction's would); the columns that carry it
 FRICTION_COLUMNS = ("dissipated_energy_j", "unaccounted_energy_j")
 
 

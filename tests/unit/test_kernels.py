@@ -364,18 +364,23 @@ def test_slot_contacts_power_sum_is_the_same_for_any_thread_count():
     v = rng.normal(size=(net.n, 2))
     intact = net.intact0 & rng.integers(0, 64, net.n).astype(np.uint8)
     law = ContactLaw(kn=net.contact_kn, mu=0.3, c_cap=1e-3, kt=0.0)
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("needs 2 Numba threads")
     totals, forces = [], []
-    for threads in (1, 2, 1):
-        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
-        f = np.zeros((net.n, 2))
-        power = np.zeros(net.n)
-        slots = SlotContacts(power=power, energy=np.zeros(net.n), stick=np.zeros((net.n, 6)))
-        p = particles(u, intact, f, v)
-        totals.append(
-            slot_contacts(p, net.record, law, slots, np.zeros((1, 3)), False, 1e-11, True)
-        )
-        forces.append(f)
-    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    before = numba.get_num_threads()
+    try:
+        for threads in (1, 2, 1):
+            numba.set_num_threads(threads)
+            f = np.zeros((net.n, 2))
+            power = np.zeros(net.n)
+            slots = SlotContacts(power=power, energy=np.zeros(net.n), stick=np.zeros((net.n, 6)))
+            p = particles(u, intact, f, v)
+            totals.append(
+                slot_contacts(p, net.record, law, slots, np.zeros((1, 3)), False, 1e-11, True)
+            )
+            forces.append(f)
+    finally:
+        numba.set_num_threads(before)
     assert totals[0] == totals[1] == totals[2] and totals[0] > 0
     assert np.array_equal(forces[0], forces[1])
     assert totals[0] == pytest.approx(power.sum(), rel=1e-13)
