@@ -35,8 +35,6 @@ from lsmshock.kernels import njit
 #: the thread count; a block is also the unit the threads share, so a sample of fewer
 #: than 2 x SUM_BLOCK particles runs that kernel on one thread)
 SUM_BLOCK = 4096
-#: candidates per block of contact_forces' power sum (the same, for the pair list)
-CAND_BLOCK = 256
 
 
 @njit(inline=True)
@@ -82,12 +80,10 @@ def contact_forces(p, b, law, pairs, want_virial):
     lattice neighbours: those are ``slot_contacts``'); per candidate write the friction
     power dissipated (W, half of each pair) into ``pairs.power`` and the contact energy
     (J, half of ½ kn (l − r)² per pair) into ``pairs.energy``; with ``want_virial`` also
-    Σ_j r_ij ⊗ f_ij as (xx, yy, xy) into ``pairs.virial`` (c, 3). Returns (what
-    kernels/pairs.py ``max_drift_ratio2`` returns for the same state: the largest (drift
-    since the list was built / half the skin)² over the candidates, taken in the same
-    pass; the friction power of these pairs (W), Σ ``pairs.power``, summed per fixed
-    block of ``CAND_BLOCK`` candidates and then over the blocks, the same for any thread
-    count)."""
+    Σ_j r_ij ⊗ f_ij as (xx, yy, xy) into ``pairs.virial`` (c, 3). Returns what
+    kernels/pairs.py ``max_drift_ratio2`` returns for the same state (the largest
+    (drift since the list was built / half the skin)² over the candidates), taken in the
+    same pass over them."""
     x0 = b.x0
     u = p.u
     v = p.v
@@ -108,65 +104,53 @@ def contact_forces(p, b, law, pairs, want_virial):
     spin = omega.shape[0] > 0
     ref = pairs.ref
     half_skin2 = pairs.half_skin2
-    n_cand = cand.shape[0]
-    blocks = (n_cand + CAND_BLOCK - 1) // CAND_BLOCK
-    partial = np.empty(blocks)
     drift2 = 0.0
-    for blk in prange(blocks):
-        block_power = 0.0
-        block_drift2 = 0.0
-        for a in range(blk * CAND_BLOCK, min(n_cand, (blk + 1) * CAND_BLOCK)):
-            i = cand[a]
-            xi = x0[i, 0] + u[i, 0]
-            yi = x0[i, 1] + u[i, 1]
-            dx = xi - ref[a, 0]
-            dy = yi - ref[a, 1]
-            block_drift2 = max(block_drift2, (dx * dx + dy * dy) / half_skin2[a])
-            fx = 0.0
-            fy = 0.0
-            mz = 0.0
-            pw = 0.0
-            en = 0.0
-            wxx = 0.0
-            wyy = 0.0
-            wxy = 0.0
-            for q in range(offsets[a], offsets[a + 1]):
-                j = partners[q]
-                rx = x0[j, 0] + u[j, 0] - xi
-                ry = x0[j, 1] + u[j, 1] - yi
-                ry -= width * math.floor(ry / width + 0.5)
-                r2 = rx * rx + ry * ry
-                if r2 >= spacing * spacing or r2 == 0.0:
-                    continue
-                wx, wy = relative_velocity(v, omega, i, j, rx, ry)
-                px, py, pp, pe = pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing)
-                pw += 0.5 * pp  # each pair is seen from both ends
-                en += 0.5 * pe
-                fx += px
-                fy += py
-                if spin:
-                    mz += 0.5 * (rx * py - ry * px)
-                if want_virial:
-                    wxx += rx * px
-                    wyy += ry * py
-                    wxy += 0.5 * (rx * py + ry * px)
-            f[i, 0] += fx
-            f[i, 1] += fy
+    for a in prange(cand.shape[0]):
+        i = cand[a]
+        xi = x0[i, 0] + u[i, 0]
+        yi = x0[i, 1] + u[i, 1]
+        dx = xi - ref[a, 0]
+        dy = yi - ref[a, 1]
+        drift2 = max(drift2, (dx * dx + dy * dy) / half_skin2[a])
+        fx = 0.0
+        fy = 0.0
+        mz = 0.0
+        pw = 0.0
+        en = 0.0
+        wxx = 0.0
+        wyy = 0.0
+        wxy = 0.0
+        for q in range(offsets[a], offsets[a + 1]):
+            j = partners[q]
+            rx = x0[j, 0] + u[j, 0] - xi
+            ry = x0[j, 1] + u[j, 1] - yi
+            ry -= width * math.floor(ry / width + 0.5)
+            r2 = rx * rx + ry * ry
+            if r2 >= spacing * spacing or r2 == 0.0:
+                continue
+            wx, wy = relative_velocity(v, omega, i, j, rx, ry)
+            px, py, pp, pe = pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing)
+            pw += 0.5 * pp  # each pair is seen from both ends
+            en += 0.5 * pe
+            fx += px
+            fy += py
             if spin:
-                moment[i] += mz
-            power[a] = pw
-            energy[a] = en
-            block_power += pw
+                mz += 0.5 * (rx * py - ry * px)
             if want_virial:
-                virial[a, 0] = wxx
-                virial[a, 1] = wyy
-                virial[a, 2] = wxy
-        partial[blk] = block_power
-        drift2 = max(drift2, block_drift2)
-    total = 0.0
-    for blk in range(blocks):  # the blocks are fixed by the count: the same for any threads
-        total += partial[blk]
-    return drift2, total
+                wxx += rx * px
+                wyy += ry * py
+                wxy += 0.5 * (rx * py + ry * px)
+        f[i, 0] += fx
+        f[i, 1] += fy
+        if spin:
+            moment[i] += mz
+        power[a] = pw
+        energy[a] = en
+        if want_virial:
+            virial[a, 0] = wxx
+            virial[a, 1] = wyy
+            virial[a, 2] = wxy
+    return drift2
 
 
 @njit(parallel=True)

@@ -166,10 +166,10 @@ def run_steps(nsteps, ctl, p, b, springs, law, pairs, slots, drive, acc):
         a["friction_j"] += dt * slot_contacts(p, b, law, slots, pairs.virial, False, dt, True)
         drift2 = 0.0  # (drift / half skin)² of the candidates, max_drift_ratio2's
         if has_contact:
-            drift2, pair_power = contact_forces(p, b, law, pairs, False)
+            drift2 = contact_forces(p, b, law, pairs, False)
             if pairs.fast.shape[0] > 0:
-                pair_power += fast_contacts(p, b, law, pairs, False)
-            a["friction_j"] += pair_power * dt
+                fast_contacts(p, b, law, pairs, False)
+            a["friction_j"] += pairs.power.sum() * dt
         power, dfx, dfy = dashpot(p.v, f, drive.dashpot, drive.dashpot_c)
         a["dashpot_j"] += power * dt
         # the dashpot's impulse, trapezoid over the step as velocity Verlet applies it

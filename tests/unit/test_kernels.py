@@ -251,40 +251,6 @@ def test_contact_forces_match_reference():
     assert np.all(power >= 0) and np.all(energy >= 0)
 
 
-def test_contact_forces_power_sum_is_the_same_for_any_thread_count():
-    """contact_forces returns the pairs' friction power summed per fixed block of
-    candidates (kernels/contact.py CAND_BLOCK): on a cloud of several blocks the same bit
-    for bit on 1 and 2 threads, the forces too, and Σ pairs.power to round-off."""
-    import numba
-
-    from lsmshock.kernels.contact import CAND_BLOCK
-
-    if numba.config.NUMBA_NUM_THREADS < 2:
-        pytest.skip("needs 2 Numba threads")
-    xy, width = random_cloud(n=2000, seed=11)
-    n = len(xy)
-    assert n > 4 * CAND_BLOCK
-    v = np.random.default_rng(12).normal(size=(n, 2))
-    cand = np.arange(n, dtype=np.int64)
-    nbr = np.full((n, 6), -1, np.int32)
-    offsets, partners = build_pairs(xy, cand, np.full(n, 1.3), width, cand, nbr)
-    law = ContactLaw(kn=2.0, mu=0.3, c_cap=0.5, kt=0.0)
-    got = []
-    before = numba.get_num_threads()
-    try:
-        for threads in (1, 2, 1):
-            numba.set_num_threads(threads)
-            f = np.zeros((n, 2))
-            pairs = pair_list(cand, offsets, partners)
-            p = particles(np.zeros((n, 2)), np.zeros(n, np.uint8), f, v)
-            got.append((contact_forces(p, cloud_bonds(xy, nbr, width), law, pairs, False), f))
-    finally:
-        numba.set_num_threads(before)
-    (_, total), f = got[0]
-    assert all(g[0][1] == total and np.array_equal(g[1], f) for g in got)
-    assert total > 0 and total == pytest.approx(pairs.power.sum(), rel=1e-13)
-
-
 def test_friction_never_exceeds_coulomb_and_never_reverses_slip():
     xy = np.array([[0.0, 0.0], [0.9, 0.0]])
     v = np.array([[0.0, 0.0], [0.0, 50.0]])
@@ -330,7 +296,7 @@ def test_max_drift_ratio():
             cand, np.zeros(4, np.int64), e, e, NO_GRID, np.zeros((3, 2)), half_skin2
         )
         ratio = max_drift_ratio2(p, b, pairs)
-        assert contact_forces(p, b, law, pairs, False)[0] == ratio
+        assert contact_forces(p, b, law, pairs, False) == ratio
         return ratio
 
     assert drift_ratio2(np.ones(3)) == 25.0
