@@ -53,6 +53,7 @@ from lsmshock.kernels import bonds as kb
 from lsmshock.kernels import contact as kc
 from lsmshock.kernels import fast_contact as fc
 from lsmshock.kernels import integrate as ki
+from lsmshock.kernels import pairs as kp
 from lsmshock.kernels import rotational as kr
 from lsmshock.sample.build import build_sample
 from lsmshock.scenes import PARTICLES_PER_UM2, dense_config
@@ -149,10 +150,10 @@ def kernel_split(sim, scene: str, threads: int, step_s: float) -> dict:
         # pair list and the fast grid), from the current state: the candidates may have
         # grown since the last rebuild of the advance, so their count is taken after it
         t["build_pairs"] = time_call(stepper.pair_policy.build, sim.net, p, st.acc.copy())
-        # with the candidates' drift check (max_drift_ratio2's figure) in the same pass
         t["contact_forces"] = time_call(kc.contact_forces, p, b, law, pairs, False)
         if len(pairs.fast):  # the fast fragments, searched each step (kernels/fast_contact.py)
             t["fast_contacts"] = time_call(fc.fast_contacts, p, b, law, pairs, False)
+        t["max_drift_ratio2"] = time_call(kp.max_drift_ratio2, p, b, pairs)
     h = 0.5 * sim.dt_s / b.mass
     t["kick_drift"] = time_call(ki.kick_drift, p, stepper.drive.record(), 2 * h, stepper.control)
     slots = st.slots

@@ -80,10 +80,7 @@ def contact_forces(p, b, law, pairs, want_virial):
     lattice neighbours: those are ``slot_contacts``'); per candidate write the friction
     power dissipated (W, half of each pair) into ``pairs.power`` and the contact energy
     (J, half of ½ kn (l − r)² per pair) into ``pairs.energy``; with ``want_virial`` also
-    Σ_j r_ij ⊗ f_ij as (xx, yy, xy) into ``pairs.virial`` (c, 3). Returns what
-    kernels/pairs.py ``max_drift_ratio2`` returns for the same state (the largest
-    (drift since the list was built / half the skin)² over the candidates), taken in the
-    same pass over them."""
+    Σ_j r_ij ⊗ f_ij as (xx, yy, xy) into ``pairs.virial`` (c, 3)."""
     x0 = b.x0
     u = p.u
     v = p.v
@@ -102,16 +99,10 @@ def contact_forces(p, b, law, pairs, want_virial):
     omega = p.omega
     moment = p.moment
     spin = omega.shape[0] > 0
-    ref = pairs.ref
-    half_skin2 = pairs.half_skin2
-    drift2 = 0.0
     for a in prange(cand.shape[0]):
         i = cand[a]
         xi = x0[i, 0] + u[i, 0]
         yi = x0[i, 1] + u[i, 1]
-        dx = xi - ref[a, 0]
-        dy = yi - ref[a, 1]
-        drift2 = max(drift2, (dx * dx + dy * dy) / half_skin2[a])
         fx = 0.0
         fy = 0.0
         mz = 0.0
@@ -150,7 +141,6 @@ def contact_forces(p, b, law, pairs, want_virial):
             virial[a, 0] = wxx
             virial[a, 1] = wyy
             virial[a, 2] = wxy
-    return drift2
 
 
 @njit(parallel=True)

@@ -33,6 +33,7 @@ from lsmshock.kernels import njit
 from lsmshock.kernels.bonds import bond_forces, count_broken_slots
 from lsmshock.kernels.contact import contact_forces, slot_contacts
 from lsmshock.kernels.fast_contact import fast_contacts
+from lsmshock.kernels.pairs import max_drift_ratio2
 from lsmshock.kernels.rotational import rotational_forces, spin_kick, spin_kick_drift
 
 STOP_DONE, STOP_REBUILD = 0, 1
@@ -164,9 +165,8 @@ def run_steps(nsteps, ctl, p, b, springs, law, pairs, slots, drive, acc):
         else:
             bond_forces(p, b)
         a["friction_j"] += dt * slot_contacts(p, b, law, slots, pairs.virial, False, dt, True)
-        drift2 = 0.0  # (drift / half skin)² of the candidates, max_drift_ratio2's
         if has_contact:
-            drift2 = contact_forces(p, b, law, pairs, False)
+            contact_forces(p, b, law, pairs, False)
             if pairs.fast.shape[0] > 0:
                 fast_contacts(p, b, law, pairs, False)
             a["friction_j"] += pairs.power.sum() * dt
@@ -192,7 +192,7 @@ def run_steps(nsteps, ctl, p, b, springs, law, pairs, slots, drive, acc):
             if a["broken_slots"] > a["broken_at_build"]:
                 reason, done = STOP_REBUILD, step + 1
                 break
-        if drift2 > 1.0:
+        if has_contact and max_drift_ratio2(p, b, pairs) > 1.0:
             reason, done = STOP_REBUILD, step + 1
             break
     v_drive[0] += h_plate * (push + a["drive_fx_n"])

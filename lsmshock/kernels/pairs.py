@@ -6,9 +6,7 @@ the mean of their reaches l + s (s each candidate's skin), leaving out lattice
 neighbours (their contact is kernels/contact.py's ``slot_contacts``). The order of the
 list depends only on the cells, so the result does not depend on the thread count. The
 list stays valid while every candidate has drifted less than half its skin
-(``max_drift_ratio2``; kernels/integrate.py checks it every step, taking the figure from
-kernels/contact.py's ``contact_forces``, which computes it in its own pass over the
-candidates).
+(``max_drift_ratio2``, checked every step by kernels/integrate.py).
 """
 
 from __future__ import annotations

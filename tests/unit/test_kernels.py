@@ -282,22 +282,15 @@ def test_candidate_state_gathers_positions_and_speeds():
 
 
 def test_max_drift_ratio():
-    """(drift / half skin)² of the worst candidate, each against its own half skin; the
-    same figure from contact_forces, which the step loop takes it from (one pass over the
-    candidates for both)."""
+    """(drift / half skin)² of the worst candidate, each against its own half skin."""
     x0 = np.zeros((4, 2))
     u = np.array([[0.0, 0.0], [3.0, 4.0], [1.0, 0.0], [0.0, 0.0]])
     p, b = particles(u, np.zeros(4, np.uint8)), cloud_bonds(x0, np.full((4, 6), -1, np.int32), 1e3)
     cand, e = np.array([0, 1, 2]), np.zeros(0, np.int64)
-    law = ContactLaw(kn=2.0, mu=0.3, c_cap=0.5, kt=0.0)
 
     def drift_ratio2(half_skin2):
-        pairs = with_outputs(
-            cand, np.zeros(4, np.int64), e, e, NO_GRID, np.zeros((3, 2)), half_skin2
-        )
-        ratio = max_drift_ratio2(p, b, pairs)
-        assert contact_forces(p, b, law, pairs, False) == ratio
-        return ratio
+        pairs = with_outputs(cand, e, e, e, NO_GRID, np.zeros((3, 2)), half_skin2)
+        return max_drift_ratio2(p, b, pairs)
 
     assert drift_ratio2(np.ones(3)) == 25.0
     # candidate 1 drifted 5 with a half skin² of 100: the slow candidate 2 decides
