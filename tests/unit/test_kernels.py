@@ -356,6 +356,8 @@ def test_slot_contacts_power_sum_is_the_same_for_any_thread_count():
 
     from lsmshock.kernels.contact import SUM_BLOCK, slot_contacts
 
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("needs 2 Numba threads")
     cfg = load_config(None, ["lattice.length_m=200e-6", "lattice.width_m=100e-6"])
     net = build_network(build_sample(cfg)[0], cfg)
     assert net.n > 4 * SUM_BLOCK
@@ -364,8 +366,6 @@ def test_slot_contacts_power_sum_is_the_same_for_any_thread_count():
     v = rng.normal(size=(net.n, 2))
     intact = net.intact0 & rng.integers(0, 64, net.n).astype(np.uint8)
     law = ContactLaw(kn=net.contact_kn, mu=0.3, c_cap=1e-3, kt=0.0)
-    if numba.config.NUMBA_NUM_THREADS < 2:
-        pytest.skip("needs 2 Numba threads")
     totals, forces = [], []
     before = numba.get_num_threads()
     try:
