@@ -23,6 +23,7 @@ import numpy as np
 from lsmshock import springs
 from lsmshock.config import Config
 from lsmshock.kernels.records import Bonds, SpringLaw
+from lsmshock.kernels.rotational import CHUNK
 from lsmshock.sample import Sample
 
 N_SLOTS = 6
@@ -82,6 +83,8 @@ class Network:
     @cached_property
     def spring_law(self) -> SpringLaw:
         """The kernels' record of the spring law (kernels/records.py)."""
+        n = self.n if self.rotational else 0
+        runs, run_ptr = slot_runs(self.neighbour[:n], CHUNK)
         return SpringLaw(
             rotational=self.rotational,
             kn=self.rot_kn,
@@ -89,8 +92,11 @@ class Network:
             kb=self.rot_kb,
             ks_break=self.rot_ks_break,
             inertia=self.inertia_kg_m2,
-            work=np.zeros((self.n if self.rotational else 0, 3, 4)),
-            half=np.zeros((self.n if self.rotational else 0, 2)),
+            runs=runs,
+            run_ptr=run_ptr,
+            work=np.zeros((3, n, 4)),
+            tear=np.zeros((3, n)),
+            half=np.zeros((n, 2)),
         )
 
     @property
@@ -156,6 +162,35 @@ class Network:
         rows = bonded @ per_dir
         rows[:, :2] += (2 * self.contact_kn / m) * missing[:, None]
         return rows
+
+
+def slot_runs(nbr: np.ndarray, chunk: int) -> tuple[np.ndarray, np.ndarray]:
+    """The runs of slots 0-2 the rotational kernel's vector loop takes
+    (kernels/rotational.py ``run_slots``): for each slot k < 3, the maximal ranges of
+    particles first..stop−1 whose neighbour is i + off for one off (nbr ≥ 0), cut at every
+    multiple of ``chunk``. Returns runs (r, 4) i8 of (first, stop, off, k), sorted by
+    chunk, and run_ptr (c + 1,) i8, chunk c's runs being runs[run_ptr[c]:run_ptr[c + 1]];
+    every bonded slot k < 3 is in exactly one run. On the dense lattice a run is a row's
+    stretch of a chunk (the offsets change with the row's parity and at the periodic
+    wrap); voids and free surfaces cut more of them."""
+    n = nbr.shape[0]
+    idx = np.arange(n, dtype=np.int64)
+    parts = []
+    for k in range(3):
+        j = nbr[:, k].astype(np.int64)
+        off, bonded = j - idx, j >= 0
+        cut = np.ones(n, bool)
+        cut[1:] = (off[1:] != off[:-1]) | (bonded[1:] != bonded[:-1]) | (idx[1:] % chunk == 0)
+        first = np.flatnonzero(cut)
+        stop = np.append(first[1:], n)
+        keep = bonded[first]
+        first, stop = first[keep], stop[keep]
+        parts.append(np.stack([first, stop, off[first], np.full_like(first, k)], axis=1))
+    runs = np.concatenate(parts) if parts else np.zeros((0, 4), np.int64)
+    runs = runs[np.lexsort((runs[:, 3], runs[:, 0] // chunk))]
+    n_chunks = -(-n // chunk)
+    run_ptr = np.searchsorted(runs[:, 0] // chunk, np.arange(n_chunks + 1))
+    return runs.astype(np.int64), run_ptr.astype(np.int64)
 
 
 def slot_of(dx: np.ndarray, dy: np.ndarray) -> np.ndarray:

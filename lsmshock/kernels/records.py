@@ -81,9 +81,14 @@ class SpringLaw(NamedTuple):
     (kernels/rotational.py); kn, ks (N/m) its normal and shear stiffness, kb (N m/rad)
     its bending stiffness, ks_break (N/m) the shear stiffness the break criterion
     weighs the shear with (w ks, ``model.break_shear_weight``), inertia (kg m²) a
-    particle's moment of inertia m l² / 8 (zeros under the seed law); work (n, 3, 4) f8
-    the rotational kernel's scratch, one row per bond, and half (n, 2) f8 its
-    (cos θ/2, sin θ/2) per particle (both size 0 under the seed law).
+    particle's moment of inertia m l² / 8 (zeros under the seed law). The rotational
+    kernel's tables and scratch (all size 0 under the seed law): runs (r, 4) i8 the
+    runs of slots k < 3 whose neighbour is i + off, (first, stop, off, k), none
+    across a chunk of ``kernels.rotational.CHUNK`` particles, and run_ptr (c + 1,) i8
+    where each chunk's runs start in ``runs`` (``lsmshock.network.slot_runs``); work
+    (3, n, 4) f8 one row per bond (slot-major); tear (3, n) f8 the chunk's 2 U_s of
+    slots 0-2, copied from Bonds.thr2 when it is per slot; half (n, 2) f8 each
+    particle's (cos θ/2, sin θ/2).
     """
 
     rotational: bool
@@ -92,7 +97,10 @@ class SpringLaw(NamedTuple):
     kb: float
     ks_break: float
     inertia: float
+    runs: np.ndarray
+    run_ptr: np.ndarray
     work: np.ndarray
+    tear: np.ndarray
     half: np.ndarray
 
 

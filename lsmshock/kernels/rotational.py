@@ -127,19 +127,146 @@ def bond_force(rx, ry, dist, dn, ds, kn, ks, l):
     return a * rx - c * ry, a * ry + c * rx
 
 
+#: Particles per chunk of ``rotational_forces``'s first pass: one thread's unit of work,
+#: and what one break sends through the scalar path (docs/rotational-law.md, "Speed").
+CHUNK = 256
+
+
+@njit(inline=True)
+def run_slots(p, b, law, uf, hf, wf, tf, lo, hi, off, k):
+    """Slot k (< 3) of particles lo..hi−1, whose neighbours are i + off (a run of
+    ``law.runs``): F_i, ½ ks l δs and kb Δθ into ``wf`` (``law.work`` flat, (3, n, 4))
+    for each slot of the run, intact or not (pass 2 reads the intact ones only). Returns
+    how many intact slots of the run need the scalar path: a bond that breaks, or one
+    whose γ is outside the series' range (``atan_small``).
+
+    The arithmetic is ``bond_state`` and ``bond_force``'s operation for operation (the
+    series branch of ``atan_small``), so the bits are theirs; the form is the one LLVM's
+    loop vectorizer takes (four bonds an instruction with AVX2): no branch, 1-D arrays
+    (``uf``, ``hf``, ``tf``: u, half and ``law.tear`` flat; a 2-D array's row length is
+    a run-time value, and the vectorizer would keep the scalar loop for it), unsigned
+    indices (a signed one carries Numba's wrap-around test for negative values)."""
+    theta = p.theta
+    intact = p.intact
+    kn = law.kn
+    ks = law.ks
+    kb = law.kb
+    ks_break = law.ks_break
+    l = b.spacing
+    uniform = b.uniform_thr
+    t2u = b.thr2[0, 0]
+    nx = b.dirs[k, 0]
+    ny = b.dirs[k, 1]
+    one = np.uint64(1)
+    row = np.uint64(4 * k * theta.shape[0])
+    trow = np.uint64(k * theta.shape[0])
+    bit = np.uint8(k)
+    n_slow = 0
+    for q in range(lo, hi):
+        i = np.uint64(q)
+        j = np.uint64(q + off)
+        rx = l * nx + (uf[j + j] - uf[i + i])
+        ry = l * ny + (uf[j + j + one] - uf[i + i + one])
+        dist = math.sqrt(rx * rx + ry * ry)
+        ci = hf[i + i]
+        si = hf[i + i + one]
+        cj = hf[j + j]
+        sj = hf[j + j + one]
+        c = ci * cj - si * sj
+        s = si * cj + ci * sj
+        ex = c * nx - s * ny
+        ey = s * nx + c * ny
+        y = ex * ry - ey * rx
+        x = ex * rx + ey * ry
+        t = y / x
+        z = t * t
+        gamma = t + t * z * (A3 + z * (A5 + z * (A7 + z * (A9 + z * A11))))
+        dn = dist - l
+        ds = l * gamma
+        dth = theta[j] - theta[i]
+        dnp = max(dn, 0.0)
+        tearing = kn * dnp * dnp + ks_break * ds * ds  # 2 U_break
+        t2 = t2u if uniform else tf[trow + i]
+        fast = (x > 0.0) & (abs(y) <= ATAN_SMALL * x) & (tearing < t2)
+        n_slow += ((intact[i] >> bit) & np.uint8(1)) & (np.uint8(1) - np.uint8(fast))
+        inv = 1.0 / dist
+        a = kn * dn * inv
+        cs = ks * l * ds * inv * inv
+        w = row + (i << np.uint64(2))
+        wf[w] = a * rx - cs * ry
+        wf[w + one] = a * ry + cs * rx
+        wf[w + one + one] = 0.5 * ks * l * ds
+        wf[w + one + one + one] = kb * dth
+    return n_slow
+
+
+@njit(inline=True)
+def scalar_slots(p, b, law, work, i, dt):
+    """Slots 0-2 of particle i one by one, with the fracture check: the bonds of a chunk
+    in which ``run_slots`` found a break or a turned bond. Writes (F_i, ½ ks l δs, kb Δθ)
+    into ``work[k, i]`` (``law.work``), or, for a bond that breaks, the other end's share
+    of the energy and NaN; returns i's intact bits with the broken bonds' cleared and the
+    energy released at this end (J). The energy booked at a break: ``rotational_forces``.
+
+    The outputs are an argument and the return value, not the records' fields: written
+    through a record's field (``p.intact[i] = …``) inside the parallel loop of the
+    caller, Numba 0.68 lost the writes (the serial compilation kept them)."""
+    u = p.u
+    v = p.v
+    theta = p.theta
+    omega = p.omega
+    nbr = b.nbr
+    dirs = b.dirs
+    l = b.spacing
+    kn = law.kn
+    ks = law.ks
+    kb = law.kb
+    half = law.half
+    released = 0.0
+    bits = p.intact[i]
+    for k in range(3):
+        if (bits >> k) & 1:
+            j = nbr[i, k]
+            rx, ry, dist, dn, ds, dth = bond_state(u, theta, half, dirs, l, i, j, k)
+            dnp = max(dn, 0.0)
+            t2 = b.thr2[0, 0] if b.uniform_thr else b.thr2[i, k]
+            tearing = kn * dnp * dnp + law.ks_break * ds * ds  # 2 U_break
+            m_shear = 0.5 * ks * l * ds
+            m_bend = kb * dth
+            if tearing >= t2:
+                bits &= ~np.uint8(1 << k)
+                # lost at the break: all but the compressive normal force (the contact's)
+                lx, ly = bond_force(rx, ry, dist, dnp, ds, kn, ks, l)
+                share = 0.25 * (kn * dnp * dnp + ks * ds * ds + kb * dth * dth)
+                mine = lx * v[i, 0] + ly * v[i, 1] + (m_shear + m_bend) * omega[i]
+                theirs = -(lx * v[j, 0] + ly * v[j, 1]) + (m_shear - m_bend) * omega[j]
+                released += share + 0.5 * dt * mine
+                work[k, i, 0] = share + 0.5 * dt * theirs
+                work[k, i, 1] = np.nan  # broke this step
+            else:
+                fx, fy = bond_force(rx, ry, dist, dn, ds, kn, ks, l)
+                work[k, i, 0] = fx
+                work[k, i, 1] = fy
+                work[k, i, 2] = m_shear
+                work[k, i, 3] = m_bend
+    return bits, released
+
+
 @njit(parallel=True)
 def rotational_forces(p, b, law, dt):
     """Write forces ``p.f`` (n, 2) and moments ``p.moment`` (n,); clear the ``p.intact``
     bits of bonds that break and add the energy they held to ``p.fracture`` (n,).
     ``p``: Particles (theta, moment, fracture of size n; v and omega the drift's, at the
     half step), ``b``: Bonds (``b.thr2`` = 2 U_s), ``law``: SpringLaw (kn, ks, kb, the
-    break criterion's ks_break and the scratch ``work`` (n, 3, 4)), ``dt`` the step (s).
+    break criterion's ks_break, the runs and the scratch), ``dt`` the step (s).
 
-    Two passes, so that each bond's trigonometry is done once: the first, per particle,
-    takes the bonds of its slots 0-2 (each bond is slot k < 3 of exactly one end), decides
-    their breaks and writes (F_i, ½ ks l δs, kb Δθ) into ``work[i, k]`` (for a bond that
-    broke: the other end's share of the energy and NaN); the second gathers, per
-    particle, its own slots from its row and slots 3-5 from the neighbour's (F = −F_i,
+    Two passes, so that each bond's trigonometry is done once: the first takes each bond
+    at the end whose slot k < 3 holds it (each bond is slot k < 3 of exactly one end),
+    per chunk of ``CHUNK`` particles: the chunk's runs through ``run_slots`` (the vector
+    loop, no fracture), then, only if one of its intact bonds breaks or has turned past
+    the series, its particles again through ``scalar_slots``, which decides the breaks
+    and writes the same bits for the others. The second gathers, per particle, its own
+    slots from ``law.work[k, i]`` and slots 3-5 from the neighbour's (F = −F_i,
     M = ½ ks l δs − kb Δθ). Bitwise the same as computing every slot at both ends (the
     operands are the negated ones, module docstring), and no particle is written by two
     threads.
@@ -148,57 +275,36 @@ def rotational_forces(p, b, law, dt):
     force stopped acting for velocity Verlet: U + ½ Δt (F·v + M ω) summed over both
     ends with the lost force and moment (U alone, at the step, would leave an error of
     first order in Δt per break in the energy ledger)."""
-    u = p.u
-    v = p.v
     f = p.f
     intact = p.intact
-    theta = p.theta
-    omega = p.omega
     moment = p.moment
     fracture = p.fracture
     nbr = b.nbr
-    thr2 = b.thr2
-    uniform_thr = b.uniform_thr
-    dirs = b.dirs
-    l = b.spacing
-    kn = law.kn
-    ks = law.ks
-    kb = law.kb
-    ks_break = law.ks_break
     work = law.work
-    half = law.half
-    n = u.shape[0]
-    fill_half(theta, half)
-    for i in prange(n):  # pass 1: each bond once, at the end whose slot k < 3 holds it
-        released = 0.0
-        bits = intact[i]
-        for k in range(3):
-            if (bits >> k) & 1:
-                j = nbr[i, k]
-                rx, ry, dist, dn, ds, dth = bond_state(u, theta, half, dirs, l, i, j, k)
-                dnp = max(dn, 0.0)
-                t2 = thr2[0, 0] if uniform_thr else thr2[i, k]
-                tearing = kn * dnp * dnp + ks_break * ds * ds  # 2 U_break
-                m_shear = 0.5 * ks * l * ds
-                m_bend = kb * dth
-                if tearing >= t2:
-                    bits &= ~np.uint8(1 << k)
-                    # lost at the break: all but the compressive normal force (the contact's)
-                    lx, ly = bond_force(rx, ry, dist, dnp, ds, kn, ks, l)
-                    share = 0.25 * (kn * dnp * dnp + ks * ds * ds + kb * dth * dth)
-                    mine = lx * v[i, 0] + ly * v[i, 1] + (m_shear + m_bend) * omega[i]
-                    theirs = -(lx * v[j, 0] + ly * v[j, 1]) + (m_shear - m_bend) * omega[j]
-                    released += share + 0.5 * dt * mine
-                    work[i, k, 0] = share + 0.5 * dt * theirs
-                    work[i, k, 1] = np.nan  # broke this step
-                else:
-                    fx, fy = bond_force(rx, ry, dist, dn, ds, kn, ks, l)
-                    work[i, k, 0] = fx
-                    work[i, k, 1] = fy
-                    work[i, k, 2] = m_shear
-                    work[i, k, 3] = m_bend
-        intact[i] = bits
-        fracture[i] += released
+    tear = law.tear
+    runs = law.runs
+    run_ptr = law.run_ptr
+    n = p.u.shape[0]
+    fill_half(p.theta, law.half)
+    uf = p.u.reshape(-1)
+    hf = law.half.reshape(-1)
+    wf = work.reshape(-1)
+    tf = tear.reshape(-1)
+    for c in prange(run_ptr.shape[0] - 1):  # pass 1, by chunks
+        first = c * CHUNK
+        stop = min(n, first + CHUNK)
+        if not b.uniform_thr:
+            for i in range(first, stop):
+                for k in range(3):
+                    tear[k, i] = b.thr2[i, k]
+        bad = 0
+        for r in range(run_ptr[c], run_ptr[c + 1]):
+            bad += run_slots(p, b, law, uf, hf, wf, tf, runs[r, 0], runs[r, 1], runs[r, 2], runs[r, 3])
+        if bad:
+            for i in range(first, stop):
+                bits, released = scalar_slots(p, b, law, work, i, dt)
+                intact[i] = bits
+                fracture[i] += released
     for i in prange(n):  # pass 2: gather
         fx = 0.0
         fy = 0.0
@@ -208,19 +314,19 @@ def rotational_forces(p, b, law, dt):
         for k in range(6):
             if (bits >> k) & 1:
                 if k < 3:
-                    fx += work[i, k, 0]
-                    fy += work[i, k, 1]
-                    mz += work[i, k, 2] + work[i, k, 3]
+                    fx += work[k, i, 0]
+                    fy += work[k, i, 1]
+                    mz += work[k, i, 2] + work[k, i, 3]
                 else:
                     j = nbr[i, k]
                     q = k - 3
-                    if math.isnan(work[j, q, 1]):
+                    if math.isnan(work[q, j, 1]):
                         bits &= ~np.uint8(1 << k)
-                        released += work[j, q, 0]
+                        released += work[q, j, 0]
                     else:
-                        fx -= work[j, q, 0]
-                        fy -= work[j, q, 1]
-                        mz += work[j, q, 2] - work[j, q, 3]
+                        fx -= work[q, j, 0]
+                        fy -= work[q, j, 1]
+                        mz += work[q, j, 2] - work[q, j, 3]
         f[i, 0] = fx
         f[i, 1] = fy
         moment[i] = mz

@@ -137,6 +137,73 @@ def test_fracture_matches_the_twin_and_both_ends_agree():
     assert fracture.sum() == pytest.approx(released, rel=1e-12)
 
 
+def strip(*extra: str):
+    """A 60 x 40 µm strip under the rotational law (about 2800 particles: 11 chunks of the
+    kernel's first pass), dense unless ``extra`` says otherwise: (network, state at rest)."""
+    cfg = load_config(
+        None, ["lattice.length_m=60e-6", "lattice.width_m=40e-6", "model.law=rotational", *extra]
+    )
+    sample = build_sample(cfg)[0]
+    net = build_network(sample, cfg)
+    return net, State.initial(net, build_loading(sample, cfg))
+
+
+POROUS = ["voids.porosity=0.05", "voids.diameter_m=6e-6", "voids.tolerance=0.01"]
+
+
+@pytest.mark.parametrize("scene", ["dense", "porous", "disc"])
+def test_the_runs_cover_each_bonded_slot_once(scene):
+    """law.runs (network.slot_runs), the first pass's table: each slot k < 3 that has a
+    neighbour is in exactly one run, the neighbour of each slot of a run is i + off, no
+    run crosses a chunk of CHUNK particles, and run_ptr points at each chunk's runs. On a
+    dense strip, a porous one with grains (voids and grain boundaries: per-slot
+    thresholds) and the free disc (the surface cuts every row)."""
+    if scene == "disc":
+        net = disc("rotational")[0]
+    else:
+        net = strip(*(DENSE if scene == "dense" else POROUS))[0]
+    law, nbr = net.spring_law, net.neighbour
+    covered = np.zeros((net.n, 3), np.int64)
+    for first, stop, off, k in law.runs:
+        i = np.arange(first, stop)
+        assert np.all(nbr[i, k] == i + off)
+        assert first // kr.CHUNK == (stop - 1) // kr.CHUNK
+        covered[i, k] += 1
+    assert np.array_equal(covered, (nbr[:, :3] >= 0).astype(np.int64))
+    n_chunks = -(-net.n // kr.CHUNK)
+    assert law.run_ptr.shape == (n_chunks + 1,) and law.run_ptr[-1] == len(law.runs)
+    for c in range(n_chunks):
+        mine = law.runs[law.run_ptr[c] : law.run_ptr[c + 1]]
+        assert np.all(mine[:, 0] // kr.CHUNK == c)
+    if scene == "porous":
+        assert not net.record.uniform_thr
+
+
+@pytest.mark.parametrize("scene", ["dense", "porous"])
+def test_the_vector_and_the_scalar_path_give_the_same_bits(scene):
+    """A chunk with a bond that breaks goes through the scalar path (``scalar_slots``),
+    the others through the vector loop (``run_slots``). With one bond set to break, every
+    particle but its two ends has the force and moment bit for bit of the call in which
+    nothing breaks, those of its chunk included: the two paths are the same arithmetic."""
+    net, st = strip(*(DENSE if scene == "dense" else POROUS))
+    rng = np.random.default_rng(11)
+    l = net.spacing_m
+    st.u[:] = rng.normal(0, 1e-3 * l, st.u.shape)
+    st.theta[:] = rng.normal(0, 1e-3, net.n)
+    thr2 = np.full((net.n, 6), np.inf)
+    f0, m0, intact0, _ = forces(net, st, thr2)
+    i = kr.CHUNK * 3 + 40  # a particle inside the fourth chunk with a bond in slot 1
+    j = net.neighbour[i, 1]
+    assert j >= 0
+    thr2[i, 1] = thr2[j, 4] = 0.0
+    f1, m1, intact1, fracture = forces(net, st, thr2)
+    assert intact0[i] & 2 and not intact1[i] & 2 and fracture[i] > 0
+    others = np.setdiff1d(np.arange(net.n), [i, j])
+    assert np.array_equal(f1[others], f0[others])
+    assert np.array_equal(m1[others], m0[others])
+    assert not np.array_equal(f1[i], f0[i])
+
+
 def test_virial_is_the_symmetric_bond_virial():
     """Σ_j sym(r_ij ⊗ F_i) from the kernel equals the twin's bond forces times the bond
     vectors, per particle."""
