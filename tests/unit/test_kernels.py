@@ -501,3 +501,27 @@ def test_the_kernel_cache_is_keyed_on_every_kernel_source():
 
     digest = kernels.kernel_digest()
     assert len(digest) == 12 and numba.config.CACHE_DIR.endswith(digest)
+
+
+def test_no_kernel_writes_an_array_through_a_record_field():
+    """Numba's parallel loops drop writes made through a namedtuple's field
+    (``p.intact[i] = …`` inside a prange, or in a helper inlined there: numba/numba
+    issues 7135 and 10338), while the serial compilation and the JIT-off run keep them, so
+    such a bug passes every serial check. The kernels bind a field to a name first
+    (``intact = p.intact``) or hand the array in; this scans their sources for a
+    subscript assignment whose array is an attribute."""
+    import ast
+    from pathlib import Path
+
+    from lsmshock import kernels
+
+    found = []
+    for path in sorted(Path(kernels.__file__).parent.glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            targets = node.targets if isinstance(node, ast.Assign) else []
+            if isinstance(node, ast.AugAssign):
+                targets = [node.target]
+            for t in targets:
+                if isinstance(t, ast.Subscript) and isinstance(t.value, ast.Attribute):
+                    found.append(f"{path.name}:{node.lineno} {ast.unparse(t)}")
+    assert not found, found
