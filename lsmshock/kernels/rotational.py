@@ -299,10 +299,11 @@ def rotational_forces(p, b, law, dt):
             for i in range(first, stop):
                 for k in range(3):
                     tear[k, i] = b.thr2[i, k]
-        bad = 0
+        n_slow = 0
         for r in range(run_ptr[c], run_ptr[c + 1]):
-            bad += run_slots(p, b, law, uf, hf, wf, tf, runs[r, 0], runs[r, 1], runs[r, 2], runs[r, 3])
-        if bad:
+            lo, hi, off, k = runs[r, 0], runs[r, 1], runs[r, 2], runs[r, 3]
+            n_slow += run_slots(p, b, law, uf, hf, wf, tf, lo, hi, off, k)
+        if n_slow:
             for i in range(first, stop):
                 bits, released = scalar_slots(p, b, law, work, i, dt)
                 intact[i] = bits
