@@ -186,7 +186,7 @@ def slot_runs(nbr: np.ndarray, chunk: int) -> tuple[np.ndarray, np.ndarray]:
         keep = bonded[first]
         first, stop = first[keep], stop[keep]
         parts.append(np.stack([first, stop, off[first], np.full_like(first, k)], axis=1))
-    runs = np.concatenate(parts) if parts else np.zeros((0, 4), np.int64)
+    runs = np.concatenate(parts)
     runs = runs[np.lexsort((runs[:, 3], runs[:, 0] // chunk))]
     n_chunks = -(-n // chunk)
     run_ptr = np.searchsorted(runs[:, 0] // chunk, np.arange(n_chunks + 1))
