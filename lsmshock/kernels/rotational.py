@@ -211,7 +211,7 @@ def scalar_slots(p, b, law, work, i, dt):
     The outputs are an argument and the return value, not the records' fields: written
     through a record's field (``p.intact[i] = …``) inside the parallel loop of the
     caller, Numba 0.68 lost the writes (the serial compilation kept them: numba/numba
-    issues 7135 and 10338, open; tests/unit/test_kernel_records.py looks for such
+    issues 7135 and 10338, open; tests/unit/test_kernels.py looks for such
     writes in every kernel)."""
     u = p.u
     v = p.v
