@@ -16,6 +16,9 @@ from lsmshock.kernels import pairs as kp
 from lsmshock.kernels.records import CellGrid, ContactLaw, PairList, Particles
 from lsmshock.network import Network
 
+#: the bits of a particle with all six bonds intact (Particles.intact)
+ALL_SLOTS = np.uint8(0b111111)
+
 #: the grid of kernels/fast_contact.py when no candidate is fast
 NO_GRID = CellGrid(0.0, 1.0, 1, 1, np.zeros(2, np.int64), np.zeros(0, np.int64))
 
@@ -91,10 +94,15 @@ class PairPolicy:
         )
 
     def build(self, net: Network, p: Particles, acc: np.ndarray) -> PairList:
-        """Candidates (missing a bond towards a site of the scene) and their pair list;
+        """Candidates (every particle missing one of its six bonds) and their pair list;
         resets the accumulators' pair-list counters (``since_build``, ``broken_at_build``).
+
+        A slot that points out of the scene counts as missing: the ends of a scene (a
+        released piston's back, the rear face) are free surfaces that can fold onto
+        particles which are not their lattice neighbours, as any crack face can
+        (docs/model.md §5a).
         """
-        cand = np.flatnonzero(p.intact != net.lattice_bits).astype(np.int64)
+        cand = np.flatnonzero(p.intact != ALL_SLOTS).astype(np.int64)
         xy, speed = kp.candidate_state(net.reference_m, p.u, p.v, cand)
         if not np.isfinite(xy).all():  # blown up: the health check reports it
             cand, xy, speed = cand[:0], xy[:0], speed[:0]

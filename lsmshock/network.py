@@ -38,7 +38,6 @@ class Network:
     tri_mask: np.ndarray  # (n, 6) uint8, 0..3
     bond_id: np.ndarray  # (n, 6) int32 index into Sample.bonds, -1 where none
     intact0: np.ndarray  # (n,) uint8 bitmask of the slots bonded at the start
-    lattice_bits: np.ndarray  # (n,) uint8 bitmask of the slots whose site is in the scene
     threshold_j: np.ndarray  # (n, 6) float32 U_s per slot, or (1, 1) float64 when uniform
     blocks: np.ndarray  # (6, 4, 2, 2) S blocks, N/m
     knks: np.ndarray  # (6, 4, 2) bond-frame (kn, ks), N/m
@@ -239,7 +238,6 @@ def build_network(sample: Sample, cfg: Config) -> Network:
         tri_mask=tri,
         bond_id=bid.astype(np.int32),
         intact0=bits.sum(axis=1).astype(np.uint8),
-        lattice_bits=_lattice_bits(sample),
         threshold_j=threshold,
         blocks=blocks,
         knks=springs.bond_frame_constants(blocks),
@@ -280,20 +278,3 @@ def _triangle_masks(nbr: np.ndarray) -> np.ndarray:
             closed = has & (b >= 0) & (nbr[a_safe, via] == b)
             tri[rows[closed], k] |= bit
     return tri
-
-
-def _lattice_bits(sample: Sample) -> np.ndarray:
-    """Slots whose neighbouring lattice site lies inside the scene (columns 0..C-1).
-
-    A particle missing a bond towards such a site (a void, another region, a broken
-    bond) may meet a non-neighbour; one missing only slots that point out of the scene
-    (the left and right ends) cannot, and needs no contact search.
-    """
-    c, odd = sample.lattice_col.astype(np.int64), sample.lattice_row % 2
-    # neighbour column per direction k = 0..5 (rows along x, odd rows shifted by l/2)
-    cols = [c + 1, c + odd, c - 1 + odd, c - 1, c - 1 + odd, c + odd]
-    bits = np.zeros(len(c), np.uint8)
-    for k, ck in enumerate(cols):
-        inside = (ck >= 0) & (ck < sample.n_cols)
-        bits |= (inside.astype(np.uint8) << np.uint8(k)).astype(np.uint8)
-    return bits

@@ -3,7 +3,7 @@ reads what the run used instead of rebuilding it from sample.h5 and the config.
 
 Layout (format ``lsmshock.network`` version 1): one dataset per array field of Network
 (``/neighbour`` (n, 6) i4, ``/tri_mask`` (n, 6) u1, ``/bond_id``, ``/intact0``,
-``/lattice_bits``, ``/threshold_j`` (n, 6) f4 or (1, 1) f8, ``/blocks`` (6, 4, 2, 2) N/m,
+``/threshold_j`` (n, 6) f4 or (1, 1) f8, ``/blocks`` (6, 4, 2, 2) N/m,
 ``/knks`` (6, 4, 2) N/m, ``/directions``, ``/reference_m`` (n, 2) m), each with a
 ``unit`` attribute; the scalars (mass_kg, width_m, spacing_m, area_m2, thickness_m,
 contact_kn, n_dropped_bonds, law, rot_kn, rot_ks, rot_kb, rot_ks_break, inertia_kg_m2) as root

@@ -585,11 +585,15 @@ def test_long_elastic_run_has_no_energy_drift(safety):
     c = (max_frequency(sim) * sim.dt_s / 2) ** 2
     e0, h0 = sim.kinetic_energy(), shadow_energy(sim)
     assert e0 == h0  # u = 0: no elastic energy, no force
-    excess, shadow = [], []
+    excess, shadow, contact = [], [], []
     while sim.step < 100_000:
         sim.advance(1000)
         shadow.append(shadow_energy(sim) / h0 - 1)
         excess.append((sim.kinetic_energy() + sim.elastic_energy()) / e0 - 1)
-    assert len(sim.state.pairs.cand) == 0 and sim.broken_counts()[0] == 0  # linear all along
+        contact.append(float(sim.state.pairs.energy.sum() + sim.state.slot_energy.sum()))
+    # linear all along: no bond broke, and the end faces (the contact candidates) never
+    # touched a particle they are not bonded to
+    assert sim.broken_counts()[0] == 0 and len(sim.state.pairs.cand) > 0
+    assert max(contact) == 0.0
     assert max(map(abs, shadow)) < 1e-12
     assert -1e-12 < min(excess) and max(excess) < c / (1 - c)
