@@ -7,8 +7,9 @@ and spin) rose most between the frames that bracket it.
 Prints one JSON record: the jump (J) and its time (ns), the kinetic energy before and after
 that row, the two frames used, and for each of the ``--top`` particles its index, gain (J,
 translational and spin), reference position and position in both frames (µm) and whether
-it is a sample particle or a driven (piston) one (reference x < 0). Reads the run
-directory only (series.csv, frames.h5, network.h5).
+it is a sample particle or a driven (piston) one (reference x < 0); and the ledger at
+every 100 ns (``unaccounted_energy_j`` over the energy put in). Reads the run directory
+only (series.csv, frames.h5, network.h5).
 """
 
 from __future__ import annotations
@@ -49,8 +50,15 @@ def main(argv: list[str] | None = None) -> int:
     d_trans = gains[1][0] - gains[0][0]
     d_spin = gains[1][1] - gains[0][1]
     order = np.argsort(-(d_trans + d_spin))[: args.top]
+    put_in = s.work_done_j + s.initial_kinetic_energy_j
+    every = [int(np.searchsorted(t_ns, t)) for t in np.arange(100.0, t_ns[-1] + 1e-6, 100.0)]
     rec = {
         "run": str(args.run),
+        "unaccounted_of_input_every_100ns": [
+            [round(float(t_ns[k]), 1), float(s.unaccounted_energy_j[k] / put_in[k])]
+            for k in every
+            if k < len(s)
+        ],
         "jump_j": float(jump.iloc[row]),
         "jump_between_ns": [float(t_ns[row - 1]), float(t_ns[row])],
         "kinetic_energy_j": s.kinetic_energy_j.iloc[row - 1 : row + 1].astype(float).tolist(),
