@@ -143,7 +143,7 @@ def contact_forces(p, b, law, pairs, want_virial):
             virial[a, 2] = wxy
 
 
-@njit(parallel=True)
+@njit()
 def slot_contacts(p, b, law, slots, virial, want_virial, dt, advance):
     """Contact between the two ends of every broken bond, from the slot table.
 
@@ -177,7 +177,96 @@ def slot_contacts(p, b, law, slots, virial, want_virial, dt, advance):
     under the rotational law w carries the spin terms and a rigid turn does not.
     Both ends see r, w and t̂ negated, so they keep bitwise-equal s and exert opposite
     forces. A new contact starts with s = 0: the bond's shear load is not handed over.
+
+    Two passes, one arithmetic: the capped law without the virial (every step of a run
+    under the default friction law) goes through ``_capped_slot_pass``, whose per-slot
+    loop stores nothing (no virial, no ``stick``), so its values stay in registers:
+    1.15x faster on the shattered 9.3 % scene (scripts/studies/slot_select_probe.py), the
+    same bits (tests/unit/test_kernels.py); everything else through ``_slot_pass``.
     """
+    if law.kt == 0.0 and not want_virial:
+        return _capped_slot_pass(p, b, law, slots)
+    return _slot_pass(p, b, law, slots, virial, want_virial, dt, advance)
+
+
+@njit(parallel=True)
+def _capped_slot_pass(p, b, law, slots):
+    """``slot_contacts`` under the capped law (``law.kt`` = 0), without the virial."""
+    u = p.u
+    v = p.v
+    f = p.f
+    intact = p.intact
+    nbr = b.nbr
+    intact0 = b.intact0
+    dirs = b.dirs
+    spacing = b.spacing
+    kn = law.kn
+    mu = law.mu
+    c_cap = law.c_cap
+    power = slots.power
+    energy = slots.energy
+    omega = p.omega
+    moment = p.moment
+    spin = omega.shape[0] > 0
+    n = u.shape[0]
+    blocks = (n + SUM_BLOCK - 1) // SUM_BLOCK
+    partial = np.empty(blocks)
+    for blk in prange(blocks):
+        block_power = 0.0
+        for i in range(blk * SUM_BLOCK, min(n, (blk + 1) * SUM_BLOCK)):
+            lost = np.int64(intact0[i]) & ~np.int64(intact[i])
+            if lost == 0:
+                continue
+            fx, fy, mz, pw, en = _capped_slot_particle(
+                i, lost, u, v, omega, nbr, dirs, kn, mu, c_cap, spacing
+            )
+            f[i, 0] += fx
+            f[i, 1] += fy
+            if spin:
+                moment[i] += mz
+            power[i] = pw
+            energy[i] = en
+            block_power += pw
+        partial[blk] = block_power
+    total = 0.0
+    for blk in range(blocks):  # the blocks are fixed by n: the same sum for any threads
+        total += partial[blk]
+    return total
+
+
+@njit(inline=True)
+def _capped_slot_particle(i, lost, u, v, omega, nbr, dirs, kn, mu, c_cap, spacing):
+    """``_slot_particle`` under the capped law without the virial: the same operations
+    in the same order, so the same bits."""
+    fx = 0.0
+    fy = 0.0
+    mz = 0.0
+    pw = 0.0
+    en = 0.0
+    spin = omega.shape[0] > 0
+    for k in range(6):
+        if (lost >> k) & 1:
+            j = nbr[i, k]
+            dx = u[j, 0] - u[i, 0]
+            dy = u[j, 1] - u[i, 1]
+            rx = spacing * dirs[k, 0] + dx
+            ry = spacing * dirs[k, 1] + dy
+            r2 = rx * rx + ry * ry
+            if r2 < spacing * spacing and r2 > 0.0:
+                wx, wy = relative_velocity(v, omega, i, j, rx, ry)
+                px, py, pp, pe = pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing)
+                pw += 0.5 * pp  # each pair is seen from both ends
+                en += 0.5 * pe
+                fx += px
+                fy += py
+                if spin:
+                    mz += 0.5 * (rx * py - ry * px)
+    return fx, fy, mz, pw, en
+
+
+@njit(parallel=True)
+def _slot_pass(p, b, law, slots, virial, want_virial, dt, advance):
+    """``slot_contacts`` in general: either friction law, with or without the virial."""
     u = p.u
     v = p.v
     f = p.f

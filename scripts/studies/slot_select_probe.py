@@ -1,12 +1,19 @@
-"""Does the contacts-of-broken-bonds pass (kernels/contact.py ``slot_contacts``) lose its
-time to mispredicted branches? The kernel as shipped against a variant whose per-slot
-work has no data-dependent branch (every slot of a damaged particle computed, the
-inactive ones' terms selected away), timed on a run directory's checkpoint, alternating.
+"""Where do the contacts of broken bonds (kernels/contact.py ``slot_contacts``) lose
+their time: to mispredicted branches, or to square roots and divisions? The kernel as
+shipped against two variants specialised to the capped law without spin or virial, on
+a run directory's checkpoint, alternating: ``special``, the same arithmetic and
+branches; ``select``, the same arithmetic with no
+data-dependent branch (every slot of a damaged particle computed, the inactive ones'
+terms selected away), and ``cheap``, the same law with one square root and one division
+per touching slot instead of two and three (the 2-D tangential velocity as the scalar
+w · t̂; other bits).
 
     python scripts/studies/slot_select_probe.py RUN_DIR [--threads 2] [--rounds 3]
 
-Prints one JSON line per round: the best of 20 calls of each (ms), and whether the two
-give the same bits (forces, power, energy).
+Prints one JSON line per round: the best of 20 calls of each (ms), whether ``special``
+and ``select`` give the shipped bits (forces, power, energy), and how far ``cheap`` is from them
+(largest force difference over the largest force; relative differences of the total
+power and energy).
 """
 
 from __future__ import annotations
@@ -63,6 +70,31 @@ def _particle_select(i, lost, u, v, nbr, dirs, kn, mu, c_cap, spacing):
 
 
 @njit(inline=True)
+def _particle_special(i, lost, u, v, nbr, dirs, kn, mu, c_cap, spacing):
+    """The shipped arithmetic (``pair_force``'s) in a helper specialised like the other
+    two: the capped law, no spin, no virial, no spring-slider branch."""
+    fx = 0.0
+    fy = 0.0
+    pw = 0.0
+    en = 0.0
+    for k in range(6):
+        if (lost >> k) & 1:
+            j = nbr[i, k]
+            rx = spacing * dirs[k, 0] + (u[j, 0] - u[i, 0])
+            ry = spacing * dirs[k, 1] + (u[j, 1] - u[i, 1])
+            r2 = rx * rx + ry * ry
+            if r2 < spacing * spacing and r2 > 0.0:
+                wx = v[j, 0] - v[i, 0]
+                wy = v[j, 1] - v[i, 1]
+                px, py, pp, pe = kc.pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing)
+                pw += 0.5 * pp
+                en += 0.5 * pe
+                fx += px
+                fy += py
+    return fx, fy, pw, en
+
+
+@njit(inline=True)
 def _particle_cheap(i, lost, u, v, nbr, dirs, kn, mu, c_cap, spacing):
     """The same law with one square root and one division per touching slot: 1/r once,
     and the tangential relative velocity as the scalar w · t̂, t̂ = (−n_y, n_x) (not the
@@ -109,6 +141,34 @@ def slot_cheap(p, b, law, slots):
             if lost == 0:
                 continue
             fx, fy, pw, en = _particle_cheap(
+                i, lost, u, v, b.nbr, b.dirs, law.kn, law.mu, law.c_cap, b.spacing
+            )
+            f[i, 0] += fx
+            f[i, 1] += fy
+            power[i] = pw
+            energy[i] = en
+            block_power += pw
+        partial[blk] = block_power
+    total = 0.0
+    for blk in range(blocks):
+        total += partial[blk]
+    return total
+
+
+@njit(parallel=True)
+def slot_special(p, b, law, slots):
+    u, v, f, intact, intact0 = p.u, p.v, p.f, p.intact, b.intact0
+    power, energy = slots.power, slots.energy  # never write through a field in prange
+    n = u.shape[0]
+    blocks = (n + kc.SUM_BLOCK - 1) // kc.SUM_BLOCK
+    partial = np.empty(blocks)
+    for blk in prange(blocks):
+        block_power = 0.0
+        for i in range(blk * kc.SUM_BLOCK, min(n, (blk + 1) * kc.SUM_BLOCK)):
+            lost = np.int64(intact0[i]) & ~np.int64(intact[i])
+            if lost == 0:
+                continue
+            fx, fy, pw, en = _particle_special(
                 i, lost, u, v, b.nbr, b.dirs, law.kn, law.mu, law.c_cap, b.spacing
             )
             f[i, 0] += fx
@@ -178,6 +238,9 @@ def main(argv: list[str] | None = None) -> int:
     def cheap(p, s):
         return slot_cheap(p, bonds, law, s)
 
+    def special(p, s):
+        return slot_special(p, bonds, law, s)
+
     def best_ms(fn) -> float:
         times = []
         for _ in range(20):
@@ -189,6 +252,14 @@ def main(argv: list[str] | None = None) -> int:
 
     (pa, sa), (pb, sb) = outputs(), outputs()
     ta, tb = shipped(pa, sa), variant(pb, sb)
+    pd_, sd = outputs()
+    td = special(pd_, sd)
+    same_special = bool(
+        ta == td
+        and np.array_equal(pa.f, pd_.f)
+        and np.array_equal(sa.power, sd.power)
+        and np.array_equal(sa.energy, sd.energy)
+    )
     same = bool(
         ta == tb
         and np.array_equal(pa.f, pb.f)
@@ -206,11 +277,13 @@ def main(argv: list[str] | None = None) -> int:
     lost = bonds.intact0 & ~state.intact
     for r in range(args.rounds):
         rec = {"round": r + 1, "threads": args.threads, "same_bits": same}
+        rec["special_same_bits"] = same_special
         rec["damaged_particles"] = int(np.count_nonzero(lost))
         rec["cheap_rel_diff"] = cheap_rel
         rec["shipped_ms"] = best_ms(shipped)
         rec["select_ms"] = best_ms(variant)
         rec["cheap_ms"] = best_ms(cheap)
+        rec["special_ms"] = best_ms(special)
         print(json.dumps(rec), flush=True)
     return 0
 

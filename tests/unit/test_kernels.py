@@ -348,6 +348,38 @@ def test_slot_contacts_match_reference(net_and_sample):
     assert total == pytest.approx(power.sum()) and total > 0 and np.all(energy >= 0)
 
 
+@pytest.mark.parametrize("spin", [False, True], ids=["seed", "rotational"])
+def test_the_capped_slot_pass_gives_the_general_pass_bits(net_and_sample, spin):
+    """slot_contacts takes its capped-law pass (no virial, nothing stored per slot) when
+    ``law.kt`` = 0 and no virial is wanted, the general pass otherwise; asking for the
+    virial sends the same state through the general pass, and the forces, moments,
+    friction power and energies must be the same bit for bit."""
+    from lsmshock.kernels.contact import slot_contacts
+
+    net, _ = net_and_sample
+    rng = np.random.default_rng(13)
+    u = rng.normal(scale=0.05 * net.spacing_m, size=(net.n, 2))
+    v = rng.normal(size=(net.n, 2))
+    omega = rng.normal(scale=1e6, size=net.n) if spin else np.zeros(0)
+    intact = net.intact0 & rng.integers(0, 64, net.n).astype(np.uint8)
+    law = ContactLaw(kn=net.contact_kn, mu=0.3, c_cap=1e-3, kt=0.0)
+    out = []
+    for want_virial in (False, True):
+        f, moment = np.zeros((net.n, 2)), np.zeros(net.n if spin else 0)
+        slots = SlotContacts(
+            power=np.zeros(net.n), energy=np.zeros(net.n), stick=np.zeros((net.n, 6))
+        )
+        p = particles(u, intact, f, v)._replace(omega=omega, moment=moment)
+        virial = np.zeros((net.n, 3))
+        total = slot_contacts(p, net.record, law, slots, virial, want_virial, 1e-11, True)
+        out.append((total, f, moment, slots.power, slots.energy))
+    (t0, *a), (t1, *b) = out
+    assert t0 == t1 and t0 > 0
+    for x, y in zip(a, b, strict=True):
+        assert np.array_equal(x, y)
+    assert np.abs(a[0]).max() > 0 and (not spin or np.abs(a[1]).max() > 0)
+
+
 def test_slot_contacts_power_sum_is_the_same_for_any_thread_count():
     """The friction power slot_contacts returns is summed per fixed block of particles
     (kernels/contact.py SUM_BLOCK), so on a sample of several blocks it is the same bit for
