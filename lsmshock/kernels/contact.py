@@ -180,9 +180,9 @@ def slot_contacts(p, b, law, slots, virial, want_virial, dt, advance):
 
     Two passes, one arithmetic: the capped law without the virial (every step of a run
     under the default friction law) goes through ``_capped_slot_pass``, whose per-slot
-    loop stores nothing (no virial, no ``stick``), so its values stay in registers:
-    1.15x faster on the shattered 9.3 % scene (scripts/studies/slot_select_probe.py), the
-    same bits (tests/unit/test_kernels.py); everything else through ``_slot_pass``.
+    loop stores nothing (no virial, no ``stick``): 1.07x faster on the shattered 9.3 %
+    scene (scripts/studies/slot_select_probe.py), the same bits
+    (tests/unit/test_kernels.py); everything else goes through ``_slot_pass``.
     """
     if law.kt == 0.0 and not want_virial:
         return _capped_slot_pass(p, b, law, slots)

@@ -1,19 +1,20 @@
 """Where do the contacts of broken bonds (kernels/contact.py ``slot_contacts``) lose
-their time: to mispredicted branches, or to square roots and divisions? The kernel as
-shipped against two variants specialised to the capped law without spin or virial, on
-a run directory's checkpoint, alternating: ``special``, the same arithmetic and
-branches; ``select``, the same arithmetic with no
-data-dependent branch (every slot of a damaged particle computed, the inactive ones'
-terms selected away), and ``cheap``, the same law with one square root and one division
-per touching slot instead of two and three (the 2-D tangential velocity as the scalar
-w · t̂; other bits).
+their time: to mispredicted branches, to square roots and divisions, or to what the
+general loop stores? On a run directory's checkpoint, alternating: ``slot_contacts`` as
+shipped (its capped-law pass since 2026-12-24), its general pass (``_slot_pass``, the
+only one before: virial and spring-slider stores in the per-slot loop), and three
+variants specialised to the capped law without spin or virial: ``special``, the same
+arithmetic and branches; ``select``, the same arithmetic with no data-dependent branch
+(every slot of a damaged particle computed, the inactive ones' terms selected away); and
+``cheap``, the same law with one square root and one division per touching slot instead
+of two and three (the 2-D tangential velocity as the scalar w · t̂; other bits).
 
     python scripts/studies/slot_select_probe.py RUN_DIR [--threads 2] [--rounds 3]
 
 Prints one JSON line per round: the best of 20 calls of each (ms), whether ``special``
-and ``select`` give the shipped bits (forces, power, energy), and how far ``cheap`` is from them
-(largest force difference over the largest force; relative differences of the total
-power and energy).
+and ``select`` give the shipped bits (forces, power, energy), and how far ``cheap`` is
+from them (largest force difference over the largest force; relative differences of
+the total power and energy).
 """
 
 from __future__ import annotations
@@ -232,6 +233,9 @@ def main(argv: list[str] | None = None) -> int:
     def shipped(p, s):
         return kc.slot_contacts(p, bonds, law, s, np.zeros((1, 3)), False, sim.dt_s, False)
 
+    def general(p, s):  # the pass every call took before the capped one (2026-12-24)
+        return kc._slot_pass(p, bonds, law, s, np.zeros((1, 3)), False, sim.dt_s, False)
+
     def variant(p, s):
         return slot_select(p, bonds, law, s)
 
@@ -281,6 +285,7 @@ def main(argv: list[str] | None = None) -> int:
         rec["damaged_particles"] = int(np.count_nonzero(lost))
         rec["cheap_rel_diff"] = cheap_rel
         rec["shipped_ms"] = best_ms(shipped)
+        rec["general_pass_ms"] = best_ms(general)
         rec["select_ms"] = best_ms(variant)
         rec["cheap_ms"] = best_ms(cheap)
         rec["special_ms"] = best_ms(special)
