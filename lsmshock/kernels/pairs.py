@@ -21,7 +21,7 @@ from lsmshock.kernels import njit
 TABLE_WIDE = 16  # partners per candidate in build_pairs' first search (more: a second)
 
 
-@njit()
+@njit(parallel=True)
 def bin_cells(xy, idx, cell_min, width):
     """Counting sort of the points ``xy[idx]`` (at least one) into cells at least
     ``cell_min`` wide in x and y, periodic in y (period ``width``), numbered row by row
@@ -30,7 +30,9 @@ def bin_cells(xy, idx, cell_min, width):
 
     Returns (x_min, cell_w, nx, ny, cell, start, order): point s (``xy[idx[s]]``) is in
     cell ``cell[s]`` = cy nx + cx, and the points of cell q are ``order[start[q]:start[q +
-    1]]`` (positions s in ``idx``).
+    1]]`` (positions s in ``idx``, ascending within a cell). Each point's cell is found in
+    parallel (its floating-point work: the division and the y modulo); the counts and the
+    placement stay serial, so the order is the same for any thread count.
     """
     c = idx.shape[0]
     xmin = xy[idx[0], 0]
@@ -43,12 +45,13 @@ def bin_cells(xy, idx, cell_min, width):
     ny = max(1, min(int(width / cell_min), 4 * c + 16))
     cell_w = max((xmax - xmin) / nx, 1e-300)
     cell = np.empty(c, np.int64)
-    start = np.zeros(nx * ny + 1, np.int64)
-    for a in range(c):
+    for a in prange(c):
         i = idx[a]
         cx = min(int((xy[i, 0] - xmin) / cell_w), nx - 1)
         cy = int((xy[i, 1] % width) / width * ny) % ny
         cell[a] = cy * nx + cx
+    start = np.zeros(nx * ny + 1, np.int64)
+    for a in range(c):
         start[cell[a] + 1] += 1
     for q in range(nx * ny):
         start[q + 1] += start[q]
