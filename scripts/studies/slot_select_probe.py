@@ -128,88 +128,43 @@ def _particle_cheap(i, lost, u, v, nbr, dirs, kn, mu, c_cap, spacing):
     return fx, fy, pw, en
 
 
-@njit(parallel=True)
-def slot_cheap(p, b, law, slots):
-    u, v, f, intact, intact0 = p.u, p.v, p.f, p.intact, b.intact0
-    power, energy = slots.power, slots.energy  # never write through a field in prange
-    n = u.shape[0]
-    blocks = (n + kc.SUM_BLOCK - 1) // kc.SUM_BLOCK
-    partial = np.empty(blocks)
-    for blk in prange(blocks):
-        block_power = 0.0
-        for i in range(blk * kc.SUM_BLOCK, min(n, (blk + 1) * kc.SUM_BLOCK)):
-            lost = np.int64(intact0[i]) & ~np.int64(intact[i])
-            if lost == 0:
-                continue
-            fx, fy, pw, en = _particle_cheap(
-                i, lost, u, v, b.nbr, b.dirs, law.kn, law.mu, law.c_cap, b.spacing
-            )
-            f[i, 0] += fx
-            f[i, 1] += fy
-            power[i] = pw
-            energy[i] = en
-            block_power += pw
-        partial[blk] = block_power
-    total = 0.0
-    for blk in range(blocks):
-        total += partial[blk]
-    return total
+def block_pass(particle):
+    """A slot_contacts-like parallel pass (blocks of SUM_BLOCK particles, the friction
+    power summed per block) around one of the per-particle variants above."""
+
+    @numba.njit(parallel=True)  # not cached: a closure over ``particle``
+    def kernel(p, b, law, slots):
+        u, v, f, intact, intact0 = p.u, p.v, p.f, p.intact, b.intact0
+        power, energy = slots.power, slots.energy  # never write through a field in prange
+        n = u.shape[0]
+        blocks = (n + kc.SUM_BLOCK - 1) // kc.SUM_BLOCK
+        partial = np.empty(blocks)
+        for blk in prange(blocks):
+            block_power = 0.0
+            for i in range(blk * kc.SUM_BLOCK, min(n, (blk + 1) * kc.SUM_BLOCK)):
+                lost = np.int64(intact0[i]) & ~np.int64(intact[i])
+                if lost == 0:
+                    continue
+                fx, fy, pw, en = particle(
+                    i, lost, u, v, b.nbr, b.dirs, law.kn, law.mu, law.c_cap, b.spacing
+                )
+                f[i, 0] += fx
+                f[i, 1] += fy
+                power[i] = pw
+                energy[i] = en
+                block_power += pw
+            partial[blk] = block_power
+        total = 0.0
+        for blk in range(blocks):
+            total += partial[blk]
+        return total
+
+    return kernel
 
 
-@njit(parallel=True)
-def slot_special(p, b, law, slots):
-    u, v, f, intact, intact0 = p.u, p.v, p.f, p.intact, b.intact0
-    power, energy = slots.power, slots.energy  # never write through a field in prange
-    n = u.shape[0]
-    blocks = (n + kc.SUM_BLOCK - 1) // kc.SUM_BLOCK
-    partial = np.empty(blocks)
-    for blk in prange(blocks):
-        block_power = 0.0
-        for i in range(blk * kc.SUM_BLOCK, min(n, (blk + 1) * kc.SUM_BLOCK)):
-            lost = np.int64(intact0[i]) & ~np.int64(intact[i])
-            if lost == 0:
-                continue
-            fx, fy, pw, en = _particle_special(
-                i, lost, u, v, b.nbr, b.dirs, law.kn, law.mu, law.c_cap, b.spacing
-            )
-            f[i, 0] += fx
-            f[i, 1] += fy
-            power[i] = pw
-            energy[i] = en
-            block_power += pw
-        partial[blk] = block_power
-    total = 0.0
-    for blk in range(blocks):
-        total += partial[blk]
-    return total
-
-
-@njit(parallel=True)
-def slot_select(p, b, law, slots):
-    u, v, f, intact, intact0 = p.u, p.v, p.f, p.intact, b.intact0
-    power, energy = slots.power, slots.energy  # never write through a field in prange
-    n = u.shape[0]
-    blocks = (n + kc.SUM_BLOCK - 1) // kc.SUM_BLOCK
-    partial = np.empty(blocks)
-    for blk in prange(blocks):
-        block_power = 0.0
-        for i in range(blk * kc.SUM_BLOCK, min(n, (blk + 1) * kc.SUM_BLOCK)):
-            lost = np.int64(intact0[i]) & ~np.int64(intact[i])
-            if lost == 0:
-                continue
-            fx, fy, pw, en = _particle_select(
-                i, lost, u, v, b.nbr, b.dirs, law.kn, law.mu, law.c_cap, b.spacing
-            )
-            f[i, 0] += fx
-            f[i, 1] += fy
-            power[i] = pw
-            energy[i] = en
-            block_power += pw
-        partial[blk] = block_power
-    total = 0.0
-    for blk in range(blocks):
-        total += partial[blk]
-    return total
+slot_cheap = block_pass(_particle_cheap)
+slot_special = block_pass(_particle_special)
+slot_select = block_pass(_particle_select)
 
 
 def main(argv: list[str] | None = None) -> int:
