@@ -300,9 +300,10 @@ class Output:
         ge=0,
     )
     stress_resolution_pa: float = key(
-        1e4,
+        1e6,
         "frames.h5 stores stresses to a multiple of the largest power of two at most this "
-        "(within half of it); 0: plain float32",
+        "(within half of it; the default's 0.5 MPa quantum is ~1/300 of the scatter between "
+        "neighbouring shocked particles, docs/performance.md); 0: plain float32",
         unit="Pa",
         ge=0,
     )

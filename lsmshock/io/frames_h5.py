@@ -8,8 +8,13 @@ Layout (format ``lsmshock.frames`` version 1; every dataset has a ``unit`` attri
     /frames/time_s (F,) f8   step (F,) i8
     attrs: format, format_version, n_particles, n_frames, and the writer's extra attrs.
 
-Every dataset grows along the frame axis (maxshape None), one frame per chunk (the particle
-axis split so that a chunk holds at most CHUNK_BYTES), gzip level 1 + shuffle.
+Every dataset grows along the frame axis (maxshape None), one frame per chunk, gzip level 1
++ shuffle. A chunk holds ONE component of a vector or tensor field (chunk shape
+(1, rows, 1), rows such that a chunk holds at most CHUNK_BYTES): x beside x and y beside y
+deflate far better than the interleaved (x, y) pairs (positions 0.65 of the bytes,
+docs/performance.md, "Output size"). The layout on disk is only the chunking; readers see
+the same (F, n, c) datasets (files written before 2026-12-24 chunk the components together,
+``chunking="interleaved"``, and read the same).
 
 A field may be stored to a resolution: its FieldSpec's ``quantum`` q (a power of two, in
 the field's unit; the dataset's ``quantum`` attribute, 0 for none) rounds every value to
@@ -79,10 +84,18 @@ class FieldSpec:
         return (n,) if self.components == 1 else (n, self.components)
 
 
-def _storage(n: int, spec: FieldSpec) -> dict:
-    """One frame per chunk, at most CHUNK_BYTES; gzip 1 + shuffle."""
-    rows = max(1, min(n, CHUNK_BYTES // (spec.components * spec.dtype.itemsize)))
-    chunks = (1, *spec.frame_shape(rows))
+CHUNKINGS = ("component", "interleaved")
+
+
+def _storage(n: int, spec: FieldSpec, chunking: str = "component") -> dict:
+    """One frame per chunk, at most CHUNK_BYTES; gzip 1 + shuffle. ``chunking``:
+    "component" (one component per chunk) or "interleaved" (all of a particle's
+    components in one chunk, the layout before 2026-12-24)."""
+    if chunking not in CHUNKINGS:
+        raise ValueError(f"chunking must be one of {CHUNKINGS}, not {chunking!r}")
+    together = spec.components if chunking == "interleaved" else 1
+    rows = max(1, min(n, CHUNK_BYTES // (together * spec.dtype.itemsize)))
+    chunks = (1, rows) if spec.components == 1 else (1, rows, together)
     return {"chunks": chunks, "compression": "gzip", "compression_opts": 1, "shuffle": True}
 
 
@@ -143,7 +156,8 @@ def specs_of(f: h5py.File) -> dict[str, FieldSpec]:
 
 
 class FrameWriter:
-    """Append frames to ``path``; ``resume=True`` continues an existing file."""
+    """Append frames to ``path``; ``resume=True`` continues an existing file (in the
+    chunking it was made with). ``chunking``: see ``_storage``; benchmarks compare the two."""
 
     def __init__(
         self,
@@ -152,8 +166,12 @@ class FrameWriter:
         fields: dict[str, FieldSpec],
         attrs: dict | None = None,
         resume: bool = False,
+        chunking: str = "component",
     ) -> None:
         self.path, self.n_particles, self.fields = Path(path), int(n_particles), dict(fields)
+        if chunking not in CHUNKINGS:
+            raise ValueError(f"chunking must be one of {CHUNKINGS}, not {chunking!r}")
+        self.chunking = chunking
         extra = dict(attrs or {})
         if self.n_particles < 1:
             raise ValueError("n_particles must be at least 1")
@@ -179,7 +197,11 @@ class FrameWriter:
         for name, spec in self.fields.items():
             shape = spec.frame_shape(n)
             ds = g.create_dataset(
-                name, (0, *shape), spec.dtype, maxshape=(None, *shape), **_storage(n, spec)
+                name,
+                (0, *shape),
+                spec.dtype,
+                maxshape=(None, *shape),
+                **_storage(n, spec, self.chunking),
             )
             ds.attrs["unit"] = spec.unit
             ds.attrs["quantum"] = spec.quantum

@@ -1,15 +1,19 @@
 """Does storing frames at the default resolutions change what `lsmshock analyze` reports?
 
-    python scripts/studies/frames_resolution.py RUN_DIR WORK_DIR [--json F]
+    python scripts/studies/frames_resolution.py RUN_DIR WORK_DIR [--json F] [--set KEY=VALUE ...]
 
 RUN_DIR is a run made with plain float32 frames (``--set output.velocity_resolution_m_s=0
---set output.stress_resolution_pa=0 --set output.rotation_resolution_rad=0``).
-scripts/bench_frames.py writes its frames again, plain and at the resolutions of
-``[output]``'s defaults, into WORK_DIR (bytes and write time, alternating frame by
+--set output.stress_resolution_pa=0 --set output.rotation_resolution_rad=0``), or any run:
+"plain" is then its frames as they are, and the comparison is against them.
+scripts/bench_frames.py writes its frames again, as they are and at the resolutions of
+``[output]``'s defaults of 2026-12-22 (or at those the ``--set`` options give, on top of
+the run's config), into WORK_DIR (bytes and write time, alternating frame by
 frame); WORK_DIR/plain and WORK_DIR/quantised are then the run directory with the one
 frames file or the other (the other files linked), each analysed by ``lsmshock analyze --no-figures
 --no-movie``; the record holds the benchmark's figures and every number of
-summary.json and waves.json that differs between the two analyses, with both values.
+summary.json and waves.json that differs between the two analyses, with both values, and
+the scatter of σyy and vx between neighbouring shocked particles (``scatter``), which a
+resolution is to be read against.
 """
 
 from __future__ import annotations
@@ -25,11 +29,35 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 from bench_frames import bench  # noqa: E402
 
-DEFAULTS = [
+import numpy as np  # noqa: E402
+
+from lsmshock.io.frames_h5 import frame_count, read_frame  # noqa: E402
+
+DEFAULTS = [  # [output]'s defaults (stress 1 MPa since 2026-12-24, 10 kPa before)
     "output.velocity_resolution_m_s=0.01",
-    "output.stress_resolution_pa=1e4",
+    "output.stress_resolution_pa=1e6",
     "output.rotation_resolution_rad=1e-6",
 ]
+SHOCKED_PA = 0.5e9  # |σyy| above this: the shocked material whose scatter is measured
+
+
+def scatter(frames: Path) -> dict:
+    """The particle-to-particle scatter that a resolution is to be read against: in the
+    middle and the last frame, the rms difference of σyy and of vx between consecutive
+    particles of a row (index neighbours) where both are shocked (|σyy| > SHOCKED_PA)."""
+    out = {}
+    n_frames = frame_count(frames)
+    for k in (n_frames // 2, n_frames - 1):
+        _, t, a = read_frame(frames, k, ["stress_pa", "velocity_m_s"])
+        syy, vx = a["stress_pa"][:, 1].astype(float), a["velocity_m_s"][:, 0].astype(float)
+        both = (np.abs(syy[1:]) > SHOCKED_PA) & (np.abs(syy[:-1]) > SHOCKED_PA)
+        out[f"frame_{k}"] = {
+            "time_s": t,
+            "shocked_pairs": int(both.sum()),
+            "syy_rms_difference_pa": float(np.sqrt(np.mean(np.diff(syy)[both] ** 2))),
+            "vx_rms_difference_m_s": float(np.sqrt(np.mean(np.diff(vx)[both] ** 2))),
+        }
+    return out
 
 
 def twin(run_dir: Path, frames: Path, out: Path) -> Path:
@@ -71,9 +99,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("run_dir", type=Path)
     ap.add_argument("work_dir", type=Path)
     ap.add_argument("--json", type=Path)
+    ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     args = ap.parse_args(argv)
     args.work_dir.mkdir(parents=True, exist_ok=True)
-    rec = bench(args.run_dir, args.work_dir, DEFAULTS)
+    rec = bench(args.run_dir, args.work_dir, args.overrides or DEFAULTS)
     rec.pop("field_bytes", None)
     runs = {}
     for which in ("plain", "quantised"):
@@ -82,6 +111,7 @@ def main(argv: list[str] | None = None) -> int:
         subprocess.run(cmd, check=True)
     rec["run_dir"] = args.run_dir.name
     rec["analysis_differences"] = differences(runs["plain"], runs["quantised"])
+    rec["scatter"] = scatter(args.run_dir / "frames.h5")
     text = json.dumps(rec, indent=1)
     print(text)
     if args.json:

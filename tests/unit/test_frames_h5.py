@@ -96,7 +96,8 @@ def test_round_trip(tmp_path):
         for ds in f["frames"].values():
             assert ds.maxshape[0] is None and "unit" in ds.attrs
         ds = f["frames/stress_pa"]
-        assert ds.shape == (4, N, 3) and ds.chunks == (1, N, 3)
+        assert ds.shape == (4, N, 3) and ds.chunks == (1, N, 1)  # one component a chunk
+        assert f["frames/energy_j"].chunks == (1, N)
         assert ds.compression == "gzip" and ds.compression_opts == 1 and ds.shuffle
         assert f["frames/time_s"].attrs["unit"] == "s"
 
@@ -108,6 +109,43 @@ def test_large_frames_are_split_into_chunks(tmp_path):
     with h5py.File(tmp_path / "big.h5") as f:
         chunks = f["frames/position_m"].chunks
     assert chunks[0] == 1 and np.prod(chunks) * 4 <= CHUNK_BYTES and chunks[1] < n
+
+
+@pytest.mark.parametrize("chunking", ["component", "interleaved"])
+def test_both_chunkings_hold_the_same_values_and_a_resume_keeps_its_own(tmp_path, chunking):
+    """The chunking is a layout on disk only: what a reader gets is the same; a resumed file
+    goes on in the chunks it was made with, whatever the writer that resumes it asks."""
+    path = tmp_path / f"{chunking}.h5"
+    with FrameWriter(path, N, FIELDS, attrs={"seed": 5}, chunking=chunking) as w:
+        w.append(*make_frame(0))
+    other = "interleaved" if chunking == "component" else "component"
+    with FrameWriter(path, N, FIELDS, resume=True, chunking=other) as w:
+        w.append(*make_frame(1))
+    write(tmp_path / "reference.h5", range(2))
+    assert_same_file(path, tmp_path / "reference.h5")
+    with h5py.File(path) as f:
+        per_particle = 3 if chunking == "interleaved" else 1
+        assert f["frames/stress_pa"].chunks == (1, N, per_particle)
+    with pytest.raises(ValueError, match="chunking"):
+        FrameWriter(tmp_path / "bad.h5", N, FIELDS, chunking="rows")
+    assert not (tmp_path / "bad.h5").exists()
+
+
+def test_component_chunks_deflate_a_lattice_better_than_interleaved_ones(tmp_path):
+    """Positions of a strained triangular lattice row by row (x steps by l along a row, y
+    by a row's height): x beside x and y beside y compress, interleaved pairs less so."""
+    rows, cols, l = 60, 200, 1e-6
+    j, i = np.divmod(np.arange(rows * cols), cols)
+    x0 = np.stack([(i + 0.5 * (j % 2)) * l, j * l * np.sqrt(3) / 2], axis=1)
+    u = np.random.default_rng(3).normal(scale=1e-9, size=x0.shape) + 1e-3 * x0
+    sizes = {}
+    for chunking in ("component", "interleaved"):
+        path = tmp_path / f"{chunking}.h5"
+        with FrameWriter(path, len(x0), {"position_m": FieldSpec(2)}, chunking=chunking) as w:
+            w.append(0, 0.0, {"position_m": x0 + u})
+        with h5py.File(path) as f:
+            sizes[chunking] = f["frames/position_m"].id.get_storage_size()
+    assert sizes["component"] < 0.9 * sizes["interleaved"]
 
 
 def test_n_frames_counts_complete_frames(tmp_path):
