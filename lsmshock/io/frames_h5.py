@@ -21,8 +21,8 @@ the field's unit; the dataset's ``quantum`` attribute, 0 for none) rounds every 
 the nearest multiple of q before the cast to the disk dtype, so the stored value is
 within q / 2 of the state's (or float32's own rounding, where that is coarser). The low
 mantissa bits it clears compress: velocities, stresses and rotations, whose float32
-mantissas are noise to gzip, take 0.40-0.64 of their plain bytes at the run's default
-resolutions, the whole file about two thirds (docs/performance.md, "Output size").
+mantissas are noise to gzip, take 0.40-0.64 of their plain bytes at a 10 kPa stress
+resolution and less at the default 1 MPa (docs/performance.md, "Output size").
 Readers see plain float32 values; nothing needs decoding.
 
 ``n_frames`` counts the COMPLETE frames: an append writes it last and then flushes, so a
