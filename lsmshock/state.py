@@ -51,6 +51,13 @@ class State:
     omega: np.ndarray = field(default_factory=lambda: np.zeros(0))
     moment: np.ndarray = field(default_factory=lambda: np.zeros(0))
     fracture: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    #: the friction's force and moment within one step (n, 3): scratch, zero between
+    #: steps, so not in the checkpoint (records.Particles.friction)
+    friction: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+
+    def __post_init__(self) -> None:
+        if self.friction.shape != (len(self.u), 3):
+            self.friction = np.zeros((len(self.u), 3))
 
     @classmethod
     def initial(cls, net: Network, loading: Loading) -> State:
@@ -86,6 +93,14 @@ class State:
             moment=self.moment,
             fracture=self.fracture,
         )
+
+    @property
+    def stepping(self) -> Particles:
+        """``particles`` with the friction scratch that a step books its dissipation
+        from (kernels/integrate.py ``friction_full_step``): for stepping only. Any
+        other pass of the contact kernels (observables, tests) takes ``particles``,
+        whose friction is not kept, so it cannot leave anything in the scratch."""
+        return self.particles._replace(friction=self.friction)
 
     @property
     def slots(self) -> SlotContacts:

@@ -135,7 +135,7 @@ class Stepper:
             k, reason = ki.run_steps(
                 todo,
                 self.control,
-                state.particles,
+                state.stepping,
                 b,
                 self.net.spring_law,
                 self.law,

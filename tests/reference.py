@@ -137,9 +137,11 @@ def slot_spring_ref(u, v, nbr, intact0, intact, dirs, kn, mu, spacing, stick, kt
     return f, new, power
 
 
-def pair_contacts_ref(xy, v, nbr, kn, mu, c_cap, spacing, width):
+def pair_contacts_ref(xy, v, nbr, kn, mu, c_cap, spacing, width, v_work=None):
     """Contact of every pair closer than l that are not lattice neighbours (brute force
-    over all pairs): (force (n, 2), friction power (W), contact energy (J))."""
+    over all pairs): (force (n, 2), friction power (W), contact energy (J)). The power
+    is the friction force's (taken at ``v``) times the relative velocity at ``v_work``
+    (default ``v``: f_t |v_t|)."""
     n = len(xy)
     d = xy[None, :, :] - xy[:, None, :]
     d[..., 1] -= width * np.floor(d[..., 1] / width + 0.5)
@@ -162,13 +164,16 @@ def pair_contacts_ref(xy, v, nbr, kn, mu, c_cap, spacing, width):
             t = w - (w @ nhat) * nhat
             vt = np.hypot(*t)
             if vt > 0:
-                power += min(mu * fn, c_cap * vt) * vt
+                w_work = w if v_work is None else v_work[j] - v_work[i]
+                power += min(mu * fn, c_cap * vt) * (t / vt) @ w_work
             energy += 0.5 * kn * (spacing - dist) ** 2
     return force, power, energy
 
 
-def slot_power_ref(u, v, nbr, intact0, intact, dirs, kn, mu, c_cap, spacing):
-    """Friction power (W) of the capped law over the contacts of broken bonds."""
+def slot_power_ref(u, v, nbr, intact0, intact, dirs, kn, mu, c_cap, spacing, v_work=None):
+    """Friction power (W) of the capped law over the contacts of broken bonds: the
+    friction force (taken at ``v``) times the relative velocity at ``v_work`` (default
+    ``v``)."""
     total = 0.0
     for i in range(len(u)):
         for k in range(6):
@@ -184,7 +189,9 @@ def slot_power_ref(u, v, nbr, intact0, intact, dirs, kn, mu, c_cap, spacing):
             t = w - (w @ nhat) * nhat
             vt = np.hypot(*t)
             if vt > 0:
-                total += 0.5 * min(mu * kn * (spacing - dist), c_cap * vt) * vt  # half per end
+                w_work = w if v_work is None else v_work[j] - v_work[i]
+                ft = min(mu * kn * (spacing - dist), c_cap * vt)
+                total += 0.5 * ft * (t / vt) @ w_work  # half per end
     return total
 
 
@@ -192,8 +199,10 @@ def run_steps_ref(nsteps, dt, net, law, u, v, f, intact, drive):
     """Velocity Verlet as kernels/integrate.py orders one step, in plain NumPy: half
     kick (driven particles held at their velocity; a pressure plate kicks its own),
     drift, forces (bonds with the fracture check, contacts of broken bonds, contact of
-    every other pair closer than l, dashpot), half kick, and the ledger. No fused kicks,
-    no flush to zero, no pair list.
+    every other pair closer than l, dashpot), half kick, and the ledger, whose friction
+    and dashpot dissipation are the forces of the step times the full-step velocity
+    after the closing half kick (docs/model.md §8b). No fused kicks, no flush to zero,
+    no pair list.
 
     ``drive``: dict of driven (d,), velocity (2,), push (N), inv_mass (1/kg), dashpot
     (a,), dashpot_c (2,). Returns (u, v, f, intact, ledger), the ledger a dict of
@@ -224,10 +233,15 @@ def run_steps_ref(nsteps, dt, net, law, u, v, f, intact, drive):
             net.reference_m + u, v, net.neighbour, kn, mu, cap, l, w
         )
         f += pair_f
-        ledger["friction_j"] += (slot_power_ref(*args) + pair_power) * dt
         d, c = drive["dashpot"], drive["dashpot_c"]
         f[d] -= c * v[d]
-        ledger["dashpot_j"] += float(np.sum(c * v[d] ** 2)) * dt
+        v_full = v.copy()  # the closing half kick's velocity, which the work is done at
+        v_full[free] += h * f[free]
+        _, pair_work, _ = pair_contacts_ref(
+            net.reference_m + u, v, net.neighbour, kn, mu, cap, l, w, v_work=v_full
+        )
+        ledger["friction_j"] += (slot_power_ref(*args, v_work=v_full) + pair_work) * dt
+        ledger["dashpot_j"] += float(np.sum(c * v[d] * v_full[d])) * dt
         f_dash_new = -(c * v[d]).sum(axis=0)
         ledger["dashpot_impulse_x_n_s"] += 0.5 * (f_dash[0] + f_dash_new[0]) * dt
         f_dash = f_dash_new

@@ -40,13 +40,16 @@ SUM_BLOCK = 4096
 @njit(inline=True)
 def pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing):
     """The contact law for one pair closer than l: force on i (px, py) for r = x_j − x_i
-    and w = v_j − v_i, with the friction power (W) and contact energy (J) of the pair."""
+    and w = v_j − v_i, its friction part (qx, qy) (N), the friction power F_fr · w (W)
+    and the contact energy (J) of the pair."""
     r = math.sqrt(rx * rx + ry * ry)
     nx = rx / r
     ny = ry / r
     fn = kn * (spacing - r)
     px = -fn * nx
     py = -fn * ny
+    qx = 0.0
+    qy = 0.0
     power = 0.0
     if mu > 0.0:
         wn = wx * nx + wy * ny
@@ -55,10 +58,12 @@ def pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing):
         vt = math.sqrt(tx * tx + ty * ty)
         if vt > 0.0:
             ft = min(mu * fn, c_cap * vt) / vt
-            px += ft * tx
-            py += ft * ty
+            qx = ft * tx
+            qy = ft * ty
+            px += qx
+            py += qy
             power = ft * vt * vt
-    return px, py, power, 0.5 * kn * (spacing - r) ** 2
+    return px, py, qx, qy, power, 0.5 * kn * (spacing - r) ** 2
 
 
 @njit(inline=True)
@@ -80,7 +85,8 @@ def contact_forces(p, b, law, pairs, want_virial):
     lattice neighbours: those are ``slot_contacts``'); per candidate write the friction
     power dissipated (W, half of each pair) into ``pairs.power`` and the contact energy
     (J, half of ½ kn (l − r)² per pair) into ``pairs.energy``; with ``want_virial`` also
-    Σ_j r_ij ⊗ f_ij as (xx, yy, xy) into ``pairs.virial`` (c, 3)."""
+    Σ_j r_ij ⊗ f_ij as (xx, yy, xy) into ``pairs.virial`` (c, 3); where ``p.friction``
+    is kept, add the friction's force and moment on each candidate to it."""
     x0 = b.x0
     u = p.u
     v = p.v
@@ -99,12 +105,16 @@ def contact_forces(p, b, law, pairs, want_virial):
     omega = p.omega
     moment = p.moment
     spin = omega.shape[0] > 0
+    friction = p.friction
+    keep = friction.shape[0] > 0
     for a in prange(cand.shape[0]):
         i = cand[a]
         xi = x0[i, 0] + u[i, 0]
         yi = x0[i, 1] + u[i, 1]
         fx = 0.0
         fy = 0.0
+        sx = 0.0
+        sy = 0.0
         mz = 0.0
         pw = 0.0
         en = 0.0
@@ -120,11 +130,13 @@ def contact_forces(p, b, law, pairs, want_virial):
             if r2 >= spacing * spacing or r2 == 0.0:
                 continue
             wx, wy = relative_velocity(v, omega, i, j, rx, ry)
-            px, py, pp, pe = pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing)
+            px, py, qx, qy, pp, pe = pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing)
             pw += 0.5 * pp  # each pair is seen from both ends
             en += 0.5 * pe
             fx += px
             fy += py
+            sx += qx
+            sy += qy
             if spin:
                 mz += 0.5 * (rx * py - ry * px)
             if want_virial:
@@ -135,6 +147,10 @@ def contact_forces(p, b, law, pairs, want_virial):
         f[i, 1] += fy
         if spin:
             moment[i] += mz
+        if keep:
+            friction[i, 0] += sx
+            friction[i, 1] += sy
+            friction[i, 2] += mz
         power[a] = pw
         energy[a] = en
         if want_virial:
@@ -208,6 +224,8 @@ def _capped_slot_pass(p, b, law, slots):
     omega = p.omega
     moment = p.moment
     spin = omega.shape[0] > 0
+    friction = p.friction
+    keep = friction.shape[0] > 0
     n = u.shape[0]
     blocks = (n + SUM_BLOCK - 1) // SUM_BLOCK
     partial = np.empty(blocks)
@@ -217,13 +235,17 @@ def _capped_slot_pass(p, b, law, slots):
             lost = np.int64(intact0[i]) & ~np.int64(intact[i])
             if lost == 0:
                 continue
-            fx, fy, mz, pw, en = _capped_slot_particle(
+            fx, fy, sx, sy, mz, pw, en = _capped_slot_particle(
                 i, lost, u, v, omega, nbr, dirs, kn, mu, c_cap, spacing
             )
             f[i, 0] += fx
             f[i, 1] += fy
             if spin:
                 moment[i] += mz
+            if keep:
+                friction[i, 0] += sx
+                friction[i, 1] += sy
+                friction[i, 2] += mz
             power[i] = pw
             energy[i] = en
             block_power += pw
@@ -237,9 +259,11 @@ def _capped_slot_pass(p, b, law, slots):
 @njit(inline=True)
 def _capped_slot_particle(i, lost, u, v, omega, nbr, dirs, kn, mu, c_cap, spacing):
     """``_slot_particle`` under the capped law without the virial: the same operations
-    in the same order, so the same bits."""
+    in the same order, so the same bits; also the friction's part (sx, sy) of the force."""
     fx = 0.0
     fy = 0.0
+    sx = 0.0
+    sy = 0.0
     mz = 0.0
     pw = 0.0
     en = 0.0
@@ -254,14 +278,16 @@ def _capped_slot_particle(i, lost, u, v, omega, nbr, dirs, kn, mu, c_cap, spacin
             r2 = rx * rx + ry * ry
             if r2 < spacing * spacing and r2 > 0.0:
                 wx, wy = relative_velocity(v, omega, i, j, rx, ry)
-                px, py, pp, pe = pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing)
+                px, py, qx, qy, pp, pe = pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing)
                 pw += 0.5 * pp  # each pair is seen from both ends
                 en += 0.5 * pe
                 fx += px
                 fy += py
+                sx += qx
+                sy += qy
                 if spin:
                     mz += 0.5 * (rx * py - ry * px)
-    return fx, fy, mz, pw, en
+    return fx, fy, sx, sy, mz, pw, en
 
 
 @njit(parallel=True)
@@ -285,6 +311,8 @@ def _slot_pass(p, b, law, slots, virial, want_virial, dt, advance):
     omega = p.omega
     moment = p.moment
     spin = omega.shape[0] > 0
+    friction = p.friction
+    keep = friction.shape[0] > 0 and kt == 0.0  # the spring-slider books its own work
     n = u.shape[0]
     blocks = (n + SUM_BLOCK - 1) // SUM_BLOCK
     partial = np.empty(blocks)
@@ -294,7 +322,7 @@ def _slot_pass(p, b, law, slots, virial, want_virial, dt, advance):
             lost = np.int64(intact0[i]) & ~np.int64(intact[i])
             if lost == 0:
                 continue
-            fx, fy, mz, pw, en = _slot_particle(
+            fx, fy, sx, sy, mz, pw, en = _slot_particle(
                 i, lost, u, v, omega, nbr, dirs, kn, mu, c_cap, spacing, virial,
                 want_virial, stick, kt, dt, advance,
             )  # fmt: skip
@@ -302,6 +330,10 @@ def _slot_pass(p, b, law, slots, virial, want_virial, dt, advance):
             f[i, 1] += fy
             if spin:
                 moment[i] += mz
+            if keep:
+                friction[i, 0] += sx
+                friction[i, 1] += sy
+                friction[i, 2] += mz
             power[i] = pw
             energy[i] = en
             block_power += pw
@@ -317,10 +349,13 @@ def _slot_particle(
     i, lost, u, v, omega, nbr, dirs, kn, mu, c_cap, spacing, virial, want_virial, stick, kt,
     dt, advance,
 ):  # fmt: skip
-    """Force (fx, fy), moment (the friction's, 0 without spin), friction power and
-    contact energy of particle i's broken slots ``lost`` (``slot_contacts``)."""
+    """Force (fx, fy), the capped friction's part of it (sx, sy; 0 under the
+    spring-slider), moment (the friction's, 0 without spin), friction power and contact
+    energy of particle i's broken slots ``lost`` (``slot_contacts``)."""
     fx = 0.0
     fy = 0.0
+    sx = 0.0
+    sy = 0.0
     mz = 0.0
     pw = 0.0
     en = 0.0
@@ -340,7 +375,9 @@ def _slot_particle(
                         rx, ry, wx, wy, kn, mu, spacing, stick, i, k, kt, dt, advance
                     )
                 else:
-                    px, py, pp, pe = pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing)
+                    px, py, qx, qy, pp, pe = pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing)
+                    sx += qx
+                    sy += qy
                 pw += 0.5 * pp  # each pair is seen from both ends
                 en += 0.5 * pe
                 fx += px
@@ -359,7 +396,7 @@ def _slot_particle(
                 step = (wy * rx - wx * ry) / r * dt
                 pw += 0.5 * (0.5 * kt * s0 * step + 0.5 * kt * s0 * s0) / dt
                 stick[i, k] = 0.0
-    return fx, fy, mz, pw, en
+    return fx, fy, sx, sy, mz, pw, en
 
 
 @njit(inline=True)

@@ -84,16 +84,25 @@ def _touch(a, c, p, b, law, pairs, want_virial):
             return 0.0
     omega = p.omega
     wx, wy = relative_velocity(v, omega, i, j, rx, ry)
-    px, py, pp, pe = pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing)
+    px, py, qx, qy, pp, pe = pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing)
     f[i, 0] += px
     f[i, 1] += py
     f[j, 0] -= px
     f[j, 1] -= py
+    mz = 0.0
     if omega.shape[0] > 0:
         moment = p.moment
         mz = 0.5 * (rx * py - ry * px)
         moment[i] += mz
         moment[j] += mz
+    friction = p.friction
+    if friction.shape[0] > 0:
+        friction[i, 0] += qx
+        friction[i, 1] += qy
+        friction[i, 2] += mz
+        friction[j, 0] -= qx
+        friction[j, 1] -= qy
+        friction[j, 2] += mz
     for e in (a, c):
         power[e] += 0.5 * pp
         energy[e] += 0.5 * pe

@@ -11,7 +11,9 @@ Order of one step (docs/model.md §7), with h = Δt / 2m:
 3. v ← v + h f;  driven particles: v ← v_drive
 4. accumulate: work of the driven particles −½ (F_n + F_{n+1}) · v_drive Δt and their
    impulse −½ (F_n + F_{n+1}) Δt, the dashpot's impulse ½ (D_n + D_{n+1}) Δt (D its
-   force on the particles), dashpot and friction dissipation.
+   force on the particles), dashpot and friction dissipation, each at the full-step
+   velocity v(n+1) = v(n+½) + (Δt/2m) f(n+1), as the integrator does the work
+   (``dashpot``, ``friction_full_step``).
 
 Inside a chunk the closing half kick (3) of one step and the opening one (1) of the next
 are one pass, v ← v + 2h f, fused with the drift: two parallel regions per step in a
@@ -27,16 +29,18 @@ bonds broke since the list was built (checked every ``rebuild_after`` steps).
 
 from __future__ import annotations
 
+import numpy as np
 from numba import prange
 
 from lsmshock.kernels import njit
 from lsmshock.kernels.bonds import bond_forces, count_broken_slots
-from lsmshock.kernels.contact import contact_forces, slot_contacts
+from lsmshock.kernels.contact import SUM_BLOCK, contact_forces, slot_contacts
 from lsmshock.kernels.fast_contact import fast_contacts
 from lsmshock.kernels.pairs import max_drift_ratio2
 from lsmshock.kernels.rotational import rotational_forces, spin_kick, spin_kick_drift
 
 STOP_DONE, STOP_REBUILD = 0, 1
+ALL_SLOTS = 0b111111  # a particle with all six bonds (contact.ALL_SLOTS)
 
 
 @njit(parallel=True)
@@ -110,9 +114,16 @@ def drive_force(f, driven):
 
 
 @njit()
-def dashpot(v, f, dash_idx, dash_c):
-    """f −= c v on the absorbing boundary; returns the power absorbed Σ c v² (W) and the
-    dashpot's force on the particles (−Σ c_x v_x, −Σ c_y v_y) (N)."""
+def dashpot(v, f, dash_idx, dash_c, h):
+    """f −= c v(n+½) on the absorbing boundary (the last force of the step, so ``f`` is
+    then the whole force f(n+1)); returns the power absorbed and the dashpot's force on
+    the particles (−Σ c_x v_x, −Σ c_y v_y) (N).
+
+    The power is velocity Verlet's own work of that force, at the full-step velocity
+    v(n+1) = v(n+½) + h f(n+1) (h = Δt / 2m): P = Σ c v(n+½) · v(n+1) (W). Booking
+    c v(n+½)² instead (h = 0) counts the force's own deceleration within the step as
+    absorbed, an error of first order in Δt (docs/model.md §8b).
+    """
     p = 0.0
     fx = 0.0
     fy = 0.0
@@ -124,8 +135,62 @@ def dashpot(v, f, dash_idx, dash_c):
         f[i, 1] -= dy
         fx -= dx
         fy -= dy
-        p += dash_c[0] * v[i, 0] ** 2 + dash_c[1] * v[i, 1] ** 2
+        p += dx * (v[i, 0] + h * f[i, 0]) + dy * (v[i, 1] + h * f[i, 1])
     return p, fx, fy
+
+
+@njit(parallel=True)
+def friction_full_step(p, drive, h, h_spin):
+    """What the contact kernels booked of the capped friction's dissipation in this step
+    beyond velocity Verlet's own work of it; zeroes ``p.friction`` where it read it.
+
+    The kernels book the pair power F_fr · w(n+½), at the half-step velocities the force
+    was evaluated with. The integrator's work of F_fr(n+1) is at the full-step velocity,
+    v(n+1) = v(n+½) + h f(n+1) and ω(n+1) = ω(n+½) + h_spin M(n+1) (h = Δt/2m,
+    h_spin = Δt/2I), because Σ ½ (F_n + F_{n+1}) · v(n+½) Δt = Σ F_n · v_n Δt: so the
+    dissipation of the step is the booked one less
+
+        Σ_i h f_i · F_fr,i + h_spin M_i M_fr,i   (W)
+
+    over the particles that are not driven (a driven particle's velocity is the drive's,
+    whose work is booked as such), with F_fr,i and M_fr,i (``p.friction``) the friction's
+    force and moment on i and f_i, M_i its whole force and moment of the step. Booked
+    at w(n+½), the friction's own deceleration within the step counted as dissipated:
+    5.7 % of the friction's dissipation on configs/small.toml under the rotational law
+    at Δt 0.9 x the bound, an error of first order in Δt (docs/model.md §8b).
+
+    Only particles missing a bond (``intact`` ≠ 0b111111) feel contact friction; their
+    entries are read and zeroed, the rest are never written. Summed per block of
+    ``contact.SUM_BLOCK`` particles, so the result is the same for any thread count.
+    """
+    friction = p.friction
+    if friction.shape[0] == 0:
+        return 0.0
+    f = p.f
+    moment = p.moment
+    intact = p.intact
+    mask = drive.mask
+    spin = moment.shape[0] > 0
+    n = f.shape[0]
+    blocks = (n + SUM_BLOCK - 1) // SUM_BLOCK
+    partial = np.empty(blocks)
+    for blk in prange(blocks):
+        s = 0.0
+        for i in range(blk * SUM_BLOCK, min(n, (blk + 1) * SUM_BLOCK)):
+            if intact[i] == ALL_SLOTS:
+                continue
+            if not mask[i]:
+                s += h * (f[i, 0] * friction[i, 0] + f[i, 1] * friction[i, 1])
+                if spin:
+                    s += h_spin * moment[i] * friction[i, 2]
+            friction[i, 0] = 0.0
+            friction[i, 1] = 0.0
+            friction[i, 2] = 0.0
+        partial[blk] = s
+    total = 0.0
+    for blk in range(blocks):
+        total += partial[blk]
+    return total
 
 
 @njit()
@@ -164,14 +229,17 @@ def run_steps(nsteps, ctl, p, b, springs, law, pairs, slots, drive, acc):
             rotational_forces(p, b, springs, dt)
         else:
             bond_forces(p, b)
-        a["friction_j"] += dt * slot_contacts(p, b, law, slots, pairs.virial, False, dt, True)
+        booked = slot_contacts(p, b, law, slots, pairs.virial, False, dt, True)
         if has_contact:
             contact_forces(p, b, law, pairs, False)
             if pairs.fast.shape[0] > 0:
                 fast_contacts(p, b, law, pairs, False)
-            a["friction_j"] += pairs.power.sum() * dt
-        power, dfx, dfy = dashpot(p.v, f, drive.dashpot, drive.dashpot_c)
+            booked += pairs.power.sum()
+        power, dfx, dfy = dashpot(p.v, f, drive.dashpot, drive.dashpot_c, h)
         a["dashpot_j"] += power * dt
+        if booked != 0.0:  # no friction this step: p.friction holds only zeros
+            booked -= friction_full_step(p, drive, h, h_spin)
+        a["friction_j"] += booked * dt
         # the dashpot's impulse, trapezoid over the step as velocity Verlet applies it
         a["dashpot_impulse_x_n_s"] += 0.5 * (a["dashpot_fx_n"] + dfx) * dt
         a["dashpot_impulse_y_n_s"] += 0.5 * (a["dashpot_fy_n"] + dfy) * dt

@@ -24,6 +24,8 @@ import numpy as np
 
 #: A size-0 array: the rotational fields of Particles under the seed law (never written).
 NO_SPIN = np.zeros(0)
+#: Particles.friction when no step books from it (observables, tests): never written.
+NO_FRICTION = np.zeros((0, 3))
 
 
 class Particles(NamedTuple):
@@ -35,6 +37,11 @@ class Particles(NamedTuple):
     rotation (rad), omega (n,) angular velocity (rad/s), moment (n,) moment of the last
     step (N m), fracture (n,) energy released by the bonds broken at the particle, half
     per end, cumulative (J).
+
+    friction (n, 3), or size 0 (not kept): the capped friction's force (x, y; N) and
+    moment (N m) on each particle in the step being taken, which the contact kernels
+    add to and ``kernels.integrate.friction_full_step`` reads and zeroes: scratch of
+    one step, zero between steps, not part of the state (``State.stepping``).
     """
 
     u: np.ndarray
@@ -45,6 +52,7 @@ class Particles(NamedTuple):
     omega: np.ndarray = NO_SPIN
     moment: np.ndarray = NO_SPIN
     fracture: np.ndarray = NO_SPIN
+    friction: np.ndarray = NO_FRICTION
 
 
 class Bonds(NamedTuple):

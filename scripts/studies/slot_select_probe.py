@@ -87,7 +87,7 @@ def _particle_special(i, lost, u, v, nbr, dirs, kn, mu, c_cap, spacing):
             if r2 < spacing * spacing and r2 > 0.0:
                 wx = v[j, 0] - v[i, 0]
                 wy = v[j, 1] - v[i, 1]
-                px, py, pp, pe = kc.pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing)
+                px, py, _, _, pp, pe = kc.pair_force(rx, ry, wx, wy, kn, mu, c_cap, spacing)
                 pw += 0.5 * pp
                 en += 0.5 * pe
                 fx += px

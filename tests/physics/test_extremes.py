@@ -374,19 +374,63 @@ def test_particles_do_not_pass_through_at_a_collapsing_void(v, bonds):
     assert least > 0.3 and inverted == 0, f"d_min = {least:.4f} l, {inverted} pairs inverted"
 
 
+def released_at_breaks(sim: Simulation, steps: int) -> float:
+    """Step one at a time; at each step where bonds broke, the energy the breaks took
+    out at that state: the bonds' energy with the bonds before less after (seed law:
+    the broken bonds' whole blocks, ½ dᵀ K_b d), less the contact energy of the broken
+    pairs that takes over their compression (J)."""
+    from lsmshock.kernels import bonds as kb
+    from lsmshock.kernels import contact as kc
+
+    st, net = sim.state, sim.net
+
+    def bonds(intact):
+        per = np.empty(net.n)
+        kb.bond_energy(st.particles._replace(intact=intact), net.record, per)
+        return per.sum()
+
+    def contacts(intact):
+        p = st.particles._replace(intact=intact, f=np.zeros_like(st.f))
+        slots = st.slots._replace(
+            power=np.zeros_like(st.slot_power), energy=np.zeros_like(st.slot_energy),
+            stick=st.stick.copy(),
+        )  # fmt: skip
+        kc.slot_contacts(p, net.record, sim.stepper.law, slots, np.zeros((1, 3)), False,
+                         sim.dt_s, False)  # fmt: skip
+        return slots.energy.sum()
+
+    released = 0.0
+    for _ in range(steps):
+        before = st.intact.copy()
+        sim.advance(1, keep_pairs=True)
+        if not np.array_equal(before, st.intact):
+            released += bonds(before) - bonds(st.intact) - (contacts(st.intact) - contacts(before))
+    return released
+
+
 def test_fracture_releases_the_bond_energies_at_300_m_s():
-    """Physics: at 300 m/s (just above the onset of breaking) bonds break quasi-statically
-    at U = U_s, so the unaccounted energy is the fracture energy: broken bonds x U_s
-    (measured ratio 1.014)."""
-    sim = scene(*STRIP, "loading.velocity_m_s=300")
-    thresholds = np.unique(sim.sample.bond_threshold_j)
-    assert len(thresholds) == 1  # one crystal: one U_s
-    sim.advance(crossing_steps(sim))
-    d = sim.diagnostics()
-    assert d["broken_bonds"] > 100
-    assert d["unaccounted_energy_j"] / (d["broken_bonds"] * thresholds[0]) == pytest.approx(
-        1.0, abs=0.1
-    )
+    """Physics: at 300 m/s (just above the onset of breaking) the seed law's unaccounted
+    energy is what its breaks released: the energy each break took out, measured at the
+    break (``released_at_breaks``), to within the integration error, which falls with Δt
+    at first order (the energy is taken at the step, not at the half step before it as
+    the rotational law books it, docs/model.md §4e). Measured at 0.2 / 0.05 x the bound:
+    unaccounted / released 0.956 / 0.989; released / (broken bonds x U_s) 1.169 / 1.137:
+    a bond breaks a little past U_s (the test is at steps) and its block holds more than
+    the criterion weighs (docs/model.md §4e). The ledger before 2026-12-24 booked the
+    friction at the half step and gave unaccounted / (broken x U_s) 1.092 at 0.2 x,
+    1.118 now (1.124 at 0.05 x)."""
+    ratios = []
+    for safety in (0.2, 0.05):
+        sim = scene(*STRIP, "loading.velocity_m_s=300", f"run.dt_safety={safety}")
+        thresholds = np.unique(sim.sample.bond_threshold_j)
+        assert len(thresholds) == 1  # one crystal: one U_s
+        released = released_at_breaks(sim, crossing_steps(sim))
+        d = sim.diagnostics()
+        assert d["broken_bonds"] > 100
+        assert 1.0 < released / (d["broken_bonds"] * thresholds[0]) < 1.2
+        ratios.append(d["unaccounted_energy_j"] / released)
+    assert ratios[0] == pytest.approx(1.0, abs=0.06)
+    assert abs(1 - ratios[1]) < abs(1 - ratios[0]) / 3  # first order: 4x for 4x the step
 
 
 # ---------------------------------------------------------------------------- geometry

@@ -557,3 +557,55 @@ def test_no_kernel_writes_an_array_through_a_record_field():
                 if isinstance(t, ast.Subscript) and isinstance(t.value, ast.Attribute):
                     found.append(f"{path.name}:{node.lineno} {ast.unparse(t)}")
     assert not found, found
+
+
+def test_friction_scratch_and_its_full_step_booking():
+    """With ``p.friction`` kept, the slot contacts add to it exactly their force with
+    friction less the same without (the friction's part), and ``friction_full_step``
+    returns its NumPy twin Σ h f · F_fr over free particles missing a bond, and zeroes
+    what it read; the same for 1 and 2 threads (fixed blocks)."""
+    import numba
+
+    from lsmshock.kernels.contact import SUM_BLOCK, slot_contacts
+    from lsmshock.kernels.integrate import ALL_SLOTS, friction_full_step
+
+    cfg = load_config(None, ["lattice.length_m=200e-6", "lattice.width_m=100e-6"])
+    net = build_network(build_sample(cfg)[0], cfg)
+    assert net.n > 4 * SUM_BLOCK
+    rng = np.random.default_rng(4)
+    u = rng.normal(scale=0.05 * net.spacing_m, size=(net.n, 2))
+    v = rng.normal(size=(net.n, 2))
+    intact = net.intact0 & rng.integers(0, 64, net.n).astype(np.uint8)
+    intact[: net.n // 2] = net.intact0[: net.n // 2]  # half the sample undamaged
+    forces = {}
+    for mu in (0.3, 0.0):
+        law = ContactLaw(kn=net.contact_kn, mu=mu, c_cap=1e-3, kt=0.0)
+        f, fr = np.zeros((net.n, 2)), np.zeros((net.n, 3))
+        slots = SlotContacts(power=np.zeros(net.n), energy=np.zeros(net.n), stick=np.zeros((net.n, 6)))
+        p = particles(u, intact, f, v)._replace(friction=fr)
+        slot_contacts(p, net.record, law, slots, np.zeros((1, 3)), False, 1e-11, True)
+        forces[mu] = (f, fr)
+    f, fr = forces[0.3]
+    assert np.allclose(fr[:, :2], f - forces[0.0][0], rtol=0, atol=1e-12 * np.abs(f).max())
+    assert np.abs(fr[:, :2]).max() > 0 and not forces[0.0][1].any()
+    mask = (rng.random(net.n) < 0.1).astype(np.uint8)  # some "driven" particles
+    drive = Drive(
+        driven=np.flatnonzero(mask).astype(np.int64), mask=mask, velocity=np.zeros(2),
+        push=0.0, inv_mass=0.0, dashpot=np.zeros(0, np.int64), dashpot_c=np.zeros(2),
+    )  # fmt: skip
+    total = rng.normal(size=(net.n, 2))
+    h = 0.37
+    damaged = (intact != ALL_SLOTS) & (mask == 0)
+    want = h * np.sum(total[damaged] * fr[damaged, :2])
+    before = numba.get_num_threads()
+    got = []
+    try:
+        for threads in (1, 2):
+            numba.set_num_threads(threads)
+            scratch = fr.copy()
+            p = particles(u, intact, total, v)._replace(friction=scratch)
+            got.append(friction_full_step(p, drive, h, 0.0))
+            assert not scratch.any()  # every written entry is at a particle missing a bond
+    finally:
+        numba.set_num_threads(before)
+    assert got[0] == got[-1] and got[0] == pytest.approx(want, rel=1e-12)
