@@ -106,8 +106,11 @@ def test_the_production_setting_on_a_dense_strip(tmp_path):
     sample / trap contact interface comes back, which rings it by 1.9 %), the front
     crosses the contact interface into the trap (the rear moves on at v_p: measured
     mean 1.003 v_p, ringing within 3 %) and reaches the dashpot; no bond breaks; the
-    ledger closes to the integration error at dt 0.9 x (measured -3.6e-3 of the input
-    at 1 ns, -1.15e-3 at 3 ns, -6.5e-4 at the end; asserted below 1e-3 at the end; the
+    ledger closes to the integration error at dt 0.9 x (measured -3.56e-3 of the input
+    at 1 ns, -1.15e-3 at 3 ns, -9.8e-4 at the end, after the dashpot took 31 % of the
+    input; -8.3e-4, -2.6e-4 and -5.1e-4 at dt 0.45 x: second order until the wave meets
+    the dashpot, first order after it; -6.5e-4 at the end while the ledger booked the
+    dashpot and friction at the half step, before 2026-12-24; asserted below 1e-3 at the end; the
     row at 23 ns, right after a pair-list rebuild, read +2.8e-3 until elastic_energy
     recomputed the pair contacts' energy: the test after this one)."""
     cfg = load_config(

@@ -45,8 +45,9 @@ CRITICAL_SCENE = (
 )
 
 #: The most energy a fracturing run may create (unaccounted < 0) relative to the input:
-#: four times the integration error of the elastic flyer runs (4.5e-4 to 4.8e-4).
-CREATED_AT_MOST = 2e-3
+#: four times the integration error of the elastic flyer runs (1.1e-4 to 1.3e-4; 2e-3
+#: while the ledger booked the friction at the half step, before 2026-12-24).
+CREATED_AT_MOST = 5e-4
 
 
 @pytest.fixture(autouse=True, scope="module")
@@ -269,8 +270,10 @@ def test_elastic_impact_from_1_to_3000_m_s(kind, v):
     d_min = 0.9998, 0.9983, 0.9825, 0.9476, 0.8253, 0.4758 l (piston, 1 ... 3000 m/s;
     ε = 0.42 at 3000 m/s) and 0.9999 ... 0.7058 l (flyer). Asserted: ε ≤ 1 - d_min/l ≤
     1.5 ε and d_min > 0.3 l. Energy: unaccounted / input = -3.07e-5 (piston, the same
-    at every v: the seed lattice is linear) and -4.5e-4 to -4.8e-4 (flyer: contact and
-    friction integration error, see the next test), asserted below 1e-4 and 1e-3.
+    at every v: the seed lattice is linear) and -1.09e-4 to -1.27e-4 (flyer, 1 to 3000
+    m/s: contact integration error, see the next test; -4.5e-4 to -4.8e-4 while the
+    ledger booked the friction at the half step, before 2026-12-24), asserted below 1e-4
+    and 3e-4.
     """
     sim = scene(*STRIP, *UNBREAKABLE, f"loading.velocity_m_s={v}", *(FLYER * (kind == "flyer")))
     least, finite = drive(sim, crossing_steps(sim))
@@ -280,16 +283,17 @@ def test_elastic_impact_from_1_to_3000_m_s(kind, v):
     eps = plateau_strain(kind, v, wave_speeds(sim.cfg)[0])
     assert eps <= 1 - least <= 1.5 * eps
     assert least > 0.3
-    assert abs(energy_error(d)) < (1e-4 if kind == "piston" else 1e-3)
+    assert abs(energy_error(d)) < (1e-4 if kind == "piston" else 3e-4)
 
 
 @pytest.mark.parametrize("name", ["flyer on the strip", "4 x 4 lattice"])
 def test_contact_energy_error_converges_with_dt(name):
     """Physics: the energy residual of an elastic impact through contact is integration
-    error, not a leak: it falls when Δt falls. Measured at 0.2 / 0.05 x bound: strip flyer
-    (300 m/s) -4.1e-4 / -6.6e-5; 4 x 4 lattice (10 m/s) -3.5e-3 / -4.3e-4 (between first
-    and second order with the capped friction; -1.6e-3 / -1.0e-4 without friction, second
-    order)."""
+    error, not a leak: it falls at second order when Δt falls. Measured at 0.2 / 0.05 x
+    bound: strip flyer (300 m/s) -1.11e-4 / -7.1e-6 (16x); 4 x 4 lattice (10 m/s), capped
+    friction, -1.49e-3 / -3.0e-5 (50x). Asserted: at least 10x. With the friction booked
+    at the half step (the ledger before 2026-12-24) the same runs gave -4.1e-4 / -6.6e-5
+    and -3.5e-3 / -4.3e-4 (6x and 8x: first order), and would fail here."""
     sets = (
         [*STRIP, *FLYER, "loading.velocity_m_s=300"]
         if name == "flyer on the strip"
@@ -300,7 +304,7 @@ def test_contact_energy_error_converges_with_dt(name):
         sim = scene(*sets, *UNBREAKABLE, f"run.dt_safety={safety}")
         sim.advance(crossing_steps(sim) if name == "flyer on the strip" else round(400 / safety))
         errors.append(abs(energy_error(sim.diagnostics())))
-    assert errors[1] < errors[0] / 4
+    assert errors[1] < errors[0] / 10
 
 
 @pytest.mark.parametrize("kind", ["piston", "flyer"])
@@ -314,11 +318,13 @@ def test_fracturing_impact_up_to_3000_m_s(kind, v):
     for the piston; asserted > 0.3 l, what a 1.7 ε overshoot would give), and the energy
     balance closes to what fracture releases.
 
-    unaccounted / input, measured: piston 1.05e-2, 8.1e-4, -9.3e-5; flyer 1.7e-3, 4.9e-3,
-    -8.2e-5 (300, 1000, 3000 m/s); friction dissipates 0.5 to 4.6 %. Positive is energy
-    released by broken bonds; negative is energy created (contact integration error, cf.
-    the elastic flyer's -4.8e-4, and compressive breaks of surface bonds, see the 40 %
-    porosity test). Asserted: -CREATED_AT_MOST < unaccounted / input < 0.02.
+    unaccounted / input, measured: piston 1.08e-2, 1.07e-3, 8.2e-5; flyer 2.03e-3,
+    5.93e-3, 6.5e-4 (300, 1000, 3000 m/s; -9.3e-5 and -8.2e-5 at 3000 m/s with the ledger
+    before 2026-12-24, which booked the friction at the half step); friction dissipates
+    0.5 to 4.6 %. Positive is energy released by broken bonds; negative would be energy
+    created (contact integration error, cf. the elastic flyer's -1.3e-4, and compressive
+    breaks of surface bonds, see the 40 % porosity test). Asserted: -CREATED_AT_MOST <
+    unaccounted / input < 0.02.
     """
     sim = scene(*STRIP, f"loading.velocity_m_s={v}", *(FLYER * (kind == "flyer")))
     least, finite = drive(sim, crossing_steps(sim))
@@ -549,7 +555,7 @@ ENERGY_AFTER_SURFACE_BREAKS = pytest.mark.xfail(
     "(2) the net forces that incomplete surface elements leave (see the Newton tests) "
     "do work on every later step (-2.4e-2 of -2.8e-2 accrues on steps without a break "
     "at 9.3 % porosity, 30 m/s, friction 0). At 40 % porosity, 300 m/s: "
-    "unaccounted_energy_j = -7.85e-2 of the input (-6.3e-2 at dt / 4: not integration "
+    "unaccounted_energy_j = -7.77e-2 of the input (-7.78e-2 at dt / 4: not integration "
     "error; tests/physics/test_tripwires.py bounds it)",
 )
 

@@ -171,7 +171,7 @@ def test_a_fracturing_run_keeps_newton_and_the_energy_balance(dense_run):
     """A dense polycrystal at 300 m/s (no void-rim elements, so the seed law's own drift
     is absent): momentum = the piston's impulse to 1e-9, the two ends of every touching
     broken bond hold the same stretch, and no energy is created (fracture takes it out:
-    unaccounted > 0; measured +0.0097 of the input, the capped law +0.0094)."""
+    unaccounted > 0; measured +0.0098 of the input, the capped law +0.0097)."""
     sim = dense_run
     d = sim.diagnostics()
     assert d["broken_bonds"] > 500
