@@ -307,6 +307,15 @@ class Output:
         unit="Pa",
         ge=0,
     )
+    friction_ledger: Literal["full_step", "half_step"] = key(
+        "full_step",
+        "how the ledger books the capped friction's dissipation: full_step, the step's "
+        "friction force times the full-step velocity, as velocity Verlet does its work; "
+        "half_step, times the half-step velocity it was evaluated at (the booking before "
+        "2026-12-24): 7-9 % faster on a shattered state, but its unaccounted energy is off "
+        "by an error of first order in dt (-3 % of the input on the 9.3 % main job under "
+        "the rotational law, docs/model.md §8b). The trajectory is the same",
+    )
     rotation_resolution_rad: float = key(
         1e-6,
         "frames.h5 stores particle rotations (rotational law) to a multiple of the largest "

@@ -70,6 +70,9 @@ class Stepper:
         self.law = contact_law(net, cfg, net.stable_dt())
         self.pair_policy = PairPolicy.of(net, cfg, dt_s)
         self.rebuilds = 0  # pair lists built (benchmarks read it)
+        #: book the friction at the full step (the contact kernels keep each particle's
+        #: friction for kernels/integrate.py friction_full_step), or at the half step
+        self.friction_full_step = cfg.output.friction_ledger == "full_step"
         l = net.spacing_m
         self.control = Stepping(
             dt=dt_s,
@@ -135,7 +138,7 @@ class Stepper:
             k, reason = ki.run_steps(
                 todo,
                 self.control,
-                state.stepping,
+                state.stepping if self.friction_full_step else state.particles,
                 b,
                 self.net.spring_law,
                 self.law,

@@ -147,7 +147,7 @@ def contact_forces(p, b, law, pairs, want_virial):
         f[i, 1] += fy
         if spin:
             moment[i] += mz
-        if keep:
+        if keep and pw > 0.0:  # no power, no friction: nothing to add
             friction[i, 0] += sx
             friction[i, 1] += sy
             friction[i, 2] += mz
@@ -242,7 +242,7 @@ def _capped_slot_pass(p, b, law, slots):
             f[i, 1] += fy
             if spin:
                 moment[i] += mz
-            if keep:
+            if keep and pw > 0.0:
                 friction[i, 0] += sx
                 friction[i, 1] += sy
                 friction[i, 2] += mz
@@ -330,7 +330,7 @@ def _slot_pass(p, b, law, slots, virial, want_virial, dt, advance):
             f[i, 1] += fy
             if spin:
                 moment[i] += mz
-            if keep:
+            if keep and pw > 0.0:
                 friction[i, 0] += sx
                 friction[i, 1] += sy
                 friction[i, 2] += mz

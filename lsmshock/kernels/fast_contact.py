@@ -96,7 +96,7 @@ def _touch(a, c, p, b, law, pairs, want_virial):
         moment[i] += mz
         moment[j] += mz
     friction = p.friction
-    if friction.shape[0] > 0:
+    if friction.shape[0] > 0 and pp > 0.0:
         friction[i, 0] += qx
         friction[i, 1] += qy
         friction[i, 2] += mz

@@ -179,10 +179,15 @@ def friction_full_step(p, drive, h, h_spin):
         for i in range(blk * SUM_BLOCK, min(n, (blk + 1) * SUM_BLOCK)):
             if intact[i] == ALL_SLOTS:
                 continue
+            fx = friction[i, 0]
+            fy = friction[i, 1]
+            mz = friction[i, 2]
+            if fx == 0.0 and fy == 0.0 and mz == 0.0:  # no friction on i this step
+                continue
             if not mask[i]:
-                s += h * (f[i, 0] * friction[i, 0] + f[i, 1] * friction[i, 1])
+                s += h * (f[i, 0] * fx + f[i, 1] * fy)
                 if spin:
-                    s += h_spin * moment[i] * friction[i, 2]
+                    s += h_spin * moment[i] * mz
             friction[i, 0] = 0.0
             friction[i, 1] = 0.0
             friction[i, 2] = 0.0

@@ -97,15 +97,23 @@ def test_friction_is_booked_at_the_full_step(law):
     """The shattering 40 % porous scene under a 300 m/s piston (tests/physics/
     test_tripwires.py's), 300 steps at the default Δt: friction's dissipation as the run
     books it equals its work at v(n+1) rebuilt from the forces, and is not its work at
-    v(n+½)."""
-    cfg = load_config(None, [*GEOMETRIES["porosity 40 %"], "loading.velocity_m_s=300",
-                             f"model.law={law}"])  # fmt: skip
-    sim = Simulation(build_sample(cfg)[0], cfg)
-    got = step_and_rebuild(sim, 300)
+    v(n+½); with ``output.friction_ledger = "half_step"`` it is the work at v(n+½), and
+    the trajectory is the same bit for bit."""
+    books, states = {}, {}
+    for ledger in ("full_step", "half_step"):
+        cfg = load_config(None, [*GEOMETRIES["porosity 40 %"], "loading.velocity_m_s=300",
+                                 f"model.law={law}", f"output.friction_ledger={ledger}"])  # fmt: skip
+        sim = Simulation(build_sample(cfg)[0], cfg)
+        books[ledger] = step_and_rebuild(sim, 300)
+        states[ledger] = sim.state_sha256()
+    got = books["full_step"]
     assert got["friction_full"] > 0
     assert got["friction_run"] == pytest.approx(got["friction_full"], rel=1e-9)
     # the old booking, at v(n+½): 2.6e-3 (seed) and 1.4e-3 (rotational) more (measured)
     assert abs(got["friction_half"] / got["friction_full"] - 1) > 5e-4, got
+    half = books["half_step"]
+    assert half["friction_run"] == pytest.approx(half["friction_half"], rel=1e-9)
+    assert half["friction_half"] == got["friction_half"] and states["half_step"] == states["full_step"]
 
 
 def test_the_dashpot_is_booked_at_the_full_step():
