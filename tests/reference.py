@@ -235,8 +235,10 @@ def run_steps_ref(nsteps, dt, net, law, u, v, f, intact, drive):
         f += pair_f
         d, c = drive["dashpot"], drive["dashpot_c"]
         f[d] -= c * v[d]
+        new = f[driven].sum(axis=0)
         v_full = v.copy()  # the closing half kick's velocity, which the work is done at
         v_full[free] += h * f[free]
+        v_full[driven, 0] += h_plate * (drive["push"] + new[0])  # a pressure plate's
         _, pair_work, _ = pair_contacts_ref(
             net.reference_m + u, v, net.neighbour, kn, mu, cap, l, w, v_work=v_full
         )
@@ -245,7 +247,6 @@ def run_steps_ref(nsteps, dt, net, law, u, v, f, intact, drive):
         f_dash_new = -(c * v[d]).sum(axis=0)
         ledger["dashpot_impulse_x_n_s"] += 0.5 * (f_dash[0] + f_dash_new[0]) * dt
         f_dash = f_dash_new
-        new = f[driven].sum(axis=0)
         mean = 0.5 * (f_drive + new)
         ledger["work_j"] -= float(mean @ vd) * dt
         ledger["impulse_x_n_s"] -= mean[0] * dt

@@ -152,9 +152,12 @@ def friction_full_step(p, drive, h, h_spin):
 
         Σ_i h f_i · F_fr,i + h_spin M_i M_fr,i   (W)
 
-    over the particles that are not driven (a driven particle's velocity is the drive's,
-    whose work is booked as such), with F_fr,i and M_fr,i (``p.friction``) the friction's
-    force and moment on i and f_i, M_i its whole force and moment of the step. Booked
+    over the particles that are not driven, with F_fr,i and M_fr,i (``p.friction``) the
+    friction's force and moment on i and f_i, M_i its whole force and moment of the
+    step. Returns that sum and Σ F_fr,x over the driven particles, whose velocity is the
+    drive's: constant for a velocity piston, V(n+1) = V(n+½) + h_plate (p W t + F_x) for a
+    pressure plate (x only), so that the caller takes h_plate (p W t + F_x) times it off
+    too (0 for a piston, h_plate = 0; driven particles hold ω = 0). Booked
     at w(n+½), the friction's own deceleration within the step counted as dissipated:
     5.7 % of the friction's dissipation on configs/small.toml under the rotational law
     at Δt 0.9 x the bound, an error of first order in Δt (docs/model.md §8b).
@@ -165,7 +168,7 @@ def friction_full_step(p, drive, h, h_spin):
     """
     friction = p.friction
     if friction.shape[0] == 0:
-        return 0.0
+        return 0.0, 0.0
     f = p.f
     moment = p.moment
     intact = p.intact
@@ -174,8 +177,10 @@ def friction_full_step(p, drive, h, h_spin):
     n = f.shape[0]
     blocks = (n + SUM_BLOCK - 1) // SUM_BLOCK
     partial = np.empty(blocks)
+    partial_driven = np.empty(blocks)
     for blk in prange(blocks):
         s = 0.0
+        sd = 0.0
         for i in range(blk * SUM_BLOCK, min(n, (blk + 1) * SUM_BLOCK)):
             if intact[i] == ALL_SLOTS:
                 continue
@@ -184,7 +189,9 @@ def friction_full_step(p, drive, h, h_spin):
             mz = friction[i, 2]
             if fx == 0.0 and fy == 0.0 and mz == 0.0:  # no friction on i this step
                 continue
-            if not mask[i]:
+            if mask[i]:
+                sd += fx
+            else:
                 s += h * (f[i, 0] * fx + f[i, 1] * fy)
                 if spin:
                     s += h_spin * moment[i] * mz
@@ -192,10 +199,13 @@ def friction_full_step(p, drive, h, h_spin):
             friction[i, 1] = 0.0
             friction[i, 2] = 0.0
         partial[blk] = s
+        partial_driven[blk] = sd
     total = 0.0
+    driven = 0.0
     for blk in range(blocks):
         total += partial[blk]
-    return total
+        driven += partial_driven[blk]
+    return total, driven
 
 
 @njit()
@@ -234,23 +244,30 @@ def run_steps(nsteps, ctl, p, b, springs, law, pairs, slots, drive, acc):
             rotational_forces(p, b, springs, dt)
         else:
             bond_forces(p, b)
-        booked = slot_contacts(p, b, law, slots, pairs.virial, False, dt, True)
+        slot_power = slot_contacts(p, b, law, slots, pairs.virial, False, dt, True)
+        pair_power = 0.0
         if has_contact:
             contact_forces(p, b, law, pairs, False)
             if pairs.fast.shape[0] > 0:
                 fast_contacts(p, b, law, pairs, False)
-            booked += pairs.power.sum()
+            pair_power = pairs.power.sum()
         power, dfx, dfy = dashpot(p.v, f, drive.dashpot, drive.dashpot_c, h)
         a["dashpot_j"] += power * dt
-        if booked != 0.0:  # no friction this step: p.friction holds only zeros
-            booked -= friction_full_step(p, drive, h, h_spin)
-        a["friction_j"] += booked * dt
         # the dashpot's impulse, trapezoid over the step as velocity Verlet applies it
         a["dashpot_impulse_x_n_s"] += 0.5 * (a["dashpot_fx_n"] + dfx) * dt
         a["dashpot_impulse_y_n_s"] += 0.5 * (a["dashpot_fy_n"] + dfy) * dt
         a["dashpot_fx_n"] = dfx
         a["dashpot_fy_n"] = dfy
         fx, fy = drive_force(f, drive.driven)
+        # the capped friction's work at the full-step velocity (friction_full_step), the
+        # pressure plate's V(n+1) = V(n+½) + h_plate (push + F_x) for the driven; without
+        # capped friction this step p.friction holds only zeros (the spring-slider's
+        # slot power, of either sign, is its own work and writes no scratch)
+        booked = slot_power + pair_power
+        if pair_power + (slot_power if law.kt == 0.0 else 0.0) > 0.0:
+            free_part, driven_fx = friction_full_step(p, drive, h, h_spin)
+            booked -= free_part + h_plate * (push + fx) * driven_fx
+        a["friction_j"] += booked * dt
         mean_fx = 0.5 * (a["drive_fx_n"] + fx)  # trapezoid over the step
         mean_fy = 0.5 * (a["drive_fy_n"] + fy)
         # v_drive is the drift velocity V(n+½) of the step (constant for a piston)

@@ -79,6 +79,9 @@ def step_and_rebuild(sim: Simulation, steps: int) -> dict:
         out["dashpot_run"] += st.accumulator("dashpot_j") - before["dashpot_j"]
         v_half = st.v.copy()
         v_half[free] -= h * st.f[free]
+        # a pressure plate's V(n+1) = V(n+½) + h_plate (p W t + F_x); a piston's is constant
+        plate = 0.5 * dt * record.inv_mass * (record.push + st.f[~free, 0].sum())
+        v_half[~free, 0] -= plate
         w_half = st.omega.copy()  # driven particles: ω = 0 at every step
         w_half[free[: len(w_half)]] -= h_spin * st.moment[free[: len(w_half)]]
         f1, m1 = contacts_alone(sim, v_half, w_half, mu)
@@ -90,6 +93,19 @@ def step_and_rebuild(sim: Simulation, steps: int) -> dict:
         out["dashpot_half"] += dt * np.sum(cv * v_half[dash])
         out["dashpot_full"] += dt * np.sum(cv * st.v[dash])
     return out
+
+
+def test_a_pressure_plates_friction_is_booked_at_its_full_step():
+    """The same scene under a 3 GPa pressure plate (its velocity kicked by its own force
+    each step): the plate's friction too is booked at its full-step velocity (its part,
+    h_plate (p W t + F_x) Σ F_fr,x over the plate, is 1.7e-6 of the friction here,
+    measured: 1700x the tolerance, so a booking at the plate's half step fails)."""
+    cfg = load_config(None, [*GEOMETRIES["porosity 40 %"], "loading.kind=pressure",
+                             "loading.pressure_pa=3e9"])  # fmt: skip
+    sim = Simulation(build_sample(cfg)[0], cfg)
+    got = step_and_rebuild(sim, 300)
+    assert sim.diagnostics()["broken_bonds"] > 100 and got["friction_full"] > 0
+    assert got["friction_run"] == pytest.approx(got["friction_full"], rel=1e-9)
 
 
 @pytest.mark.parametrize("law", ["seed", "rotational"])

@@ -597,6 +597,7 @@ def test_friction_scratch_and_its_full_step_booking():
     h = 0.37
     damaged = (intact != ALL_SLOTS) & (mask == 0)
     want = h * np.sum(total[damaged] * fr[damaged, :2])
+    want_driven = np.sum(fr[(intact != ALL_SLOTS) & (mask == 1), 0])
     before = numba.get_num_threads()
     got = []
     try:
@@ -608,4 +609,6 @@ def test_friction_scratch_and_its_full_step_booking():
             assert not scratch.any()  # every written entry is at a particle missing a bond
     finally:
         numba.set_num_threads(before)
-    assert got[0] == got[-1] and got[0] == pytest.approx(want, rel=1e-12)
+    assert got[0] == got[-1]
+    assert got[0][0] == pytest.approx(want, rel=1e-12)
+    assert got[0][1] == pytest.approx(want_driven, rel=1e-12) and want_driven != 0
