@@ -1,5 +1,6 @@
 """The state of a run: everything stepping changes, and exactly what a checkpoint holds
-(io/checkpoint.py writes and reads it, one reader per format version).
+(io/checkpoint.py writes and reads it, one reader per format version), plus one step's
+friction scratch, which is zero between steps.
 
 SI units. n particles. The kernels see the state through two records (kernels/
 records.py), built here: ``particles`` (u, v, f, intact) and ``slots`` (the contacts of
@@ -35,6 +36,10 @@ class State:
     Under the rotational law (size n; size 0 under the seed law): theta (n,) rotation
     (rad), omega (n,) angular velocity (rad/s), moment (n,) the last step's moment
     (N m), fracture (n,) energy released by broken bonds, cumulative (J).
+
+    One field is not state: ``friction`` (n, 3), the friction scratch of the step being
+    taken (``stepping``), all zeros at every step boundary, so a checkpoint leaves it out
+    and a restored state starts it at zero.
     """
 
     step: int
