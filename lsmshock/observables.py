@@ -19,6 +19,7 @@ from lsmshock.config import Run
 from lsmshock.element_stress import element_correction, seed_lame
 from lsmshock.kernels import bonds as kb
 from lsmshock.kernels import contact as kc
+from lsmshock.kernels import fast_contact as fc
 from lsmshock.kernels import integrate as ki
 from lsmshock.kernels import rotational as kr
 from lsmshock.kernels.records import Particles
@@ -148,6 +149,38 @@ def bond_forces_at(
     )
     kr.rotational_forces(p, b, net.spring_law, 0.0)
     return p.f
+
+
+def friction_at(
+    net: Network, state: State, stepper, v: np.ndarray, omega: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The contact friction's force (n, 2) N and moment (n,) N m (size 0 under the seed
+    law) on each particle at the state's positions and velocities ``v``, ``omega``: the
+    contact forces (broken bonds' and the pair list's) less the same with μ = 0. The
+    state is not touched (copies of the contacts' outputs); the spring-slider's
+    stretches are read, not advanced. The ledger's check (docs/model.md §8b)."""
+    b = net.record
+    out = []
+    for law in (stepper.law, stepper.law._replace(mu=0.0)):
+        f, m = np.zeros_like(state.f), np.zeros_like(state.moment)
+        p = state.particles._replace(v=v, omega=omega, f=f, moment=m)
+        slots = state.slots._replace(
+            power=np.zeros_like(state.slot_power), energy=np.zeros_like(state.slot_energy),
+            stick=state.stick.copy(),
+        )  # fmt: skip
+        kc.slot_contacts(p, b, law, slots, np.zeros((1, 3)), False, stepper.dt_s, False)
+        pairs = state.pairs
+        if pairs is not None and len(pairs.cand):
+            pairs = pairs._replace(
+                power=np.zeros_like(pairs.power), energy=np.zeros_like(pairs.energy),
+                virial=np.zeros_like(pairs.virial),
+            )  # fmt: skip
+            kc.contact_forces(p, b, law, pairs, False)
+            if len(pairs.fast):
+                fc.fast_contacts(p, b, law, pairs, False)
+        out.append((f, m))
+    (f1, m1), (f0, m0) = out
+    return f1 - f0, m1 - m0
 
 
 def slot_forces(net: Network, state: State) -> np.ndarray:

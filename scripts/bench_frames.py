@@ -45,7 +45,10 @@ def bench(run_dir: Path, out: Path, overrides: list[str], compare: str = "resolu
     if compare == "resolution":
         variants = {"plain": (plain, "component"), "quantised": (quantised, "component")}
     elif compare == "layout":
-        variants = {"interleaved": (quantised, "interleaved"), "component": (quantised, "component")}
+        variants = {
+            "interleaved": (quantised, "interleaved"),
+            "component": (quantised, "component"),
+        }
     else:
         raise ValueError(f"--compare must be resolution or layout, not {compare!r}")
     first, second = variants

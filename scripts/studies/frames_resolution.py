@@ -27,9 +27,8 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
-from bench_frames import bench  # noqa: E402
-
 import numpy as np  # noqa: E402
+from bench_frames import bench  # noqa: E402
 
 from lsmshock.io.frames_h5 import frame_count, read_frame  # noqa: E402
 

@@ -14,8 +14,8 @@ the ledger showed as "unaccounted" energy (docs/model.md §8b).
 configs/small.toml under the rotational law (the flyer into the 9.3 % polycrystal of
 scripts/studies/ledger_convergence.py) for 30 ns, one step at a time. After each step
 the friction force and moment on every particle are rebuilt as the contact forces at
-(u(n+1), v(n+½), ω(n+½)) less the same with μ = 0 (kernels/contact.py,
-kernels/fast_contact.py); v(n+½) = v(n+1) − (Δt/2m) f(n+1). Prints, per Δt, as fractions
+(u(n+1), v(n+½), ω(n+½)) less the same with μ = 0 (observables.friction_at);
+v(n+½) = v(n+1) − (Δt/2m) f(n+1). Prints, per Δt, as fractions
 of the energy put in: the friction's dissipation as the run books it
 (``friction_j``), rebuilt at the half-step velocities (the old booking) and at the
 full-step ones (which the run's must equal), and the unaccounted energy of the run and
@@ -31,8 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from lsmshock.config import load_config
-from lsmshock.kernels import contact as kc
-from lsmshock.kernels import fast_contact as fc
+from lsmshock.observables import friction_at
 from lsmshock.sample import build_sample
 from lsmshock.solver import Simulation
 
@@ -40,32 +39,11 @@ SMALL = Path(__file__).resolve().parents[2] / "configs" / "small.toml"
 END_S = 3e-8
 
 
-def contact_only(sim, v, omega, law):
-    """(f, moment) of the contacts alone at the state's u with velocities v, ω."""
-    st, b = sim.state, sim.net.record
-    f, m = np.zeros_like(st.f), np.zeros_like(st.moment)
-    p = st.particles._replace(v=v, omega=omega, f=f, moment=m)
-    slots = st.slots._replace(
-        power=np.zeros_like(st.slots.power), energy=np.zeros_like(st.slots.energy),
-        stick=st.slots.stick.copy(),
-    )  # fmt: skip
-    pairs = st.pairs._replace(
-        power=np.zeros_like(st.pairs.power), energy=np.zeros_like(st.pairs.energy),
-        virial=np.zeros_like(st.pairs.virial),
-    )  # fmt: skip
-    kc.slot_contacts(p, b, law, slots, pairs.virial, False, sim.dt_s, False)
-    if len(pairs.cand):
-        kc.contact_forces(p, b, law, pairs, False)
-        if len(pairs.fast):
-            fc.fast_contacts(p, b, law, pairs, False)
-    return f, m
-
-
 def probe(dt_safety: float) -> dict:
     sets = ["model.law=rotational", f"run.dt_safety={dt_safety}", f"run.duration_s={END_S}"]
     cfg = load_config(SMALL, sets)
     sim = Simulation(build_sample(cfg)[0], cfg)
-    law, dt = sim.stepper.law, sim.dt_s
+    dt = sim.dt_s
     h = 0.5 * dt / sim.net.mass_kg
     h_spin = 0.5 * dt / sim.net.spring_law.inertia
     free = ~sim.stepper.drive.record().mask.astype(bool)
@@ -79,9 +57,7 @@ def probe(dt_safety: float) -> dict:
         v_half[free] -= h * st.f[free]
         w_half = st.omega.copy()  # driven particles: ω = 0 at every step
         w_half[free[: len(w_half)]] -= h_spin * st.moment[free[: len(w_half)]]
-        f1, m1 = contact_only(sim, v_half, w_half, law)
-        f0, m0 = contact_only(sim, v_half, w_half, law._replace(mu=0.0))
-        ff, mf = f1 - f0, m1 - m0
+        ff, mf = friction_at(sim.net, st, sim.stepper, v_half, w_half)
         half -= dt * (np.sum(ff * v_half) + np.sum(mf * w_half))
         full -= dt * (np.sum(ff * st.v) + np.sum(mf * st.omega))
     d = sim.diagnostics()

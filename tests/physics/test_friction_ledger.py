@@ -20,8 +20,7 @@ import numpy as np
 import pytest
 
 from lsmshock.config import load_config
-from lsmshock.kernels import contact as kc
-from lsmshock.kernels import fast_contact as fc
+from lsmshock.observables import friction_at
 from lsmshock.sample import build_sample
 from lsmshock.scenes import GEOMETRIES
 from lsmshock.solver import Simulation
@@ -33,29 +32,6 @@ def one_thread():
     numba.set_num_threads(1)
     yield
     numba.set_num_threads(before)
-
-
-def contacts_alone(sim: Simulation, v, omega, mu: float):
-    """(f, moment) of the contacts alone at the state's positions, velocities v, ω and
-    friction coefficient mu (the state itself untouched)."""
-    st, b = sim.state, sim.net.record
-    law = sim.stepper.law._replace(mu=mu)
-    f, m = np.zeros_like(st.f), np.zeros_like(st.moment)
-    p = st.particles._replace(v=v, omega=omega, f=f, moment=m)
-    slots = st.slots._replace(
-        power=np.zeros_like(st.slots.power), energy=np.zeros_like(st.slots.energy),
-        stick=st.slots.stick.copy(),
-    )  # fmt: skip
-    pairs = st.pairs._replace(
-        power=np.zeros_like(st.pairs.power), energy=np.zeros_like(st.pairs.energy),
-        virial=np.zeros_like(st.pairs.virial),
-    )  # fmt: skip
-    kc.slot_contacts(p, b, law, slots, pairs.virial, False, sim.dt_s, False)
-    if len(pairs.cand):
-        kc.contact_forces(p, b, law, pairs, False)
-        if len(pairs.fast):
-            fc.fast_contacts(p, b, law, pairs, False)
-    return f, m
 
 
 def step_and_rebuild(sim: Simulation, steps: int) -> dict:
@@ -71,7 +47,6 @@ def step_and_rebuild(sim: Simulation, steps: int) -> dict:
         ("friction_run", "friction_half", "friction_full", "dashpot_run", "dashpot_half",
          "dashpot_full"), 0.0,
     )  # fmt: skip
-    mu = sim.stepper.law.mu
     for _ in range(steps):
         before = {k: st.accumulator(k) for k in ("friction_j", "dashpot_j")}
         sim.advance(1, keep_pairs=True)
@@ -84,9 +59,7 @@ def step_and_rebuild(sim: Simulation, steps: int) -> dict:
         v_half[~free, 0] -= plate
         w_half = st.omega.copy()  # driven particles: ω = 0 at every step
         w_half[free[: len(w_half)]] -= h_spin * st.moment[free[: len(w_half)]]
-        f1, m1 = contacts_alone(sim, v_half, w_half, mu)
-        f0, m0 = contacts_alone(sim, v_half, w_half, 0.0)
-        ff, mf = f1 - f0, m1 - m0
+        ff, mf = friction_at(sim.net, st, sim.stepper, v_half, w_half)
         out["friction_half"] -= dt * (np.sum(ff * v_half) + np.sum(mf * w_half))
         out["friction_full"] -= dt * (np.sum(ff * st.v) + np.sum(mf * st.omega))
         cv = c * v_half[dash]
@@ -117,8 +90,8 @@ def test_friction_is_booked_at_the_full_step(law):
     the trajectory is the same bit for bit."""
     books, states = {}, {}
     for ledger in ("full_step", "half_step"):
-        cfg = load_config(None, [*GEOMETRIES["porosity 40 %"], "loading.velocity_m_s=300",
-                                 f"model.law={law}", f"output.friction_ledger={ledger}"])  # fmt: skip
+        sets = [*GEOMETRIES["porosity 40 %"], "loading.velocity_m_s=300", f"model.law={law}"]
+        cfg = load_config(None, [*sets, f"output.friction_ledger={ledger}"])
         sim = Simulation(build_sample(cfg)[0], cfg)
         books[ledger] = step_and_rebuild(sim, 300)
         states[ledger] = sim.state_sha256()
@@ -129,7 +102,9 @@ def test_friction_is_booked_at_the_full_step(law):
     assert abs(got["friction_half"] / got["friction_full"] - 1) > 5e-4, got
     half = books["half_step"]
     assert half["friction_run"] == pytest.approx(half["friction_half"], rel=1e-9)
-    assert half["friction_half"] == got["friction_half"] and states["half_step"] == states["full_step"]
+    assert (
+        half["friction_half"] == got["friction_half"] and states["half_step"] == states["full_step"]
+    )
 
 
 def test_the_dashpot_is_booked_at_the_full_step():

@@ -581,7 +581,9 @@ def test_friction_scratch_and_its_full_step_booking():
     for mu in (0.3, 0.0):
         law = ContactLaw(kn=net.contact_kn, mu=mu, c_cap=1e-3, kt=0.0)
         f, fr = np.zeros((net.n, 2)), np.zeros((net.n, 3))
-        slots = SlotContacts(power=np.zeros(net.n), energy=np.zeros(net.n), stick=np.zeros((net.n, 6)))
+        slots = SlotContacts(
+            power=np.zeros(net.n), energy=np.zeros(net.n), stick=np.zeros((net.n, 6))
+        )
         p = particles(u, intact, f, v)._replace(friction=fr)
         slot_contacts(p, net.record, law, slots, np.zeros((1, 3)), False, 1e-11, True)
         forces[mu] = (f, fr)
