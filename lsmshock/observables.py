@@ -276,8 +276,14 @@ class Observed:
 
     @property
     def dissipated_j(self) -> float:
+        """Dashpot + friction, each step's force times its full-step velocity, less half
+        the last step's: at a step boundary velocity Verlet has applied only the first
+        half kick of that step's force (its work over the step is ½ (F_n + F_{n+1}) ·
+        v(n+½) Δt), so a whole step of it would over-count by ½ Δt P, an error of first
+        order in Δt that does not add up over the run (docs/model.md §8b)."""
         s = self.sim.state
-        return s.accumulator("dashpot_j") + s.accumulator("friction_j")
+        booked = s.accumulator("dashpot_j") + s.accumulator("friction_j")
+        return booked - 0.5 * s.accumulator("last_dissipated_j")
 
     @property
     def put_in_j(self) -> float:

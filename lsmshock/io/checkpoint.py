@@ -117,7 +117,8 @@ def _accumulators(stored: np.ndarray) -> np.ndarray:
     """The accumulator record of this version from a stored one: the fields it holds;
     the momentum balance's (``NOT_KEPT_BEFORE``), which older checkpoints lack, NaN
     (unknown: series.csv's balance then says so rather than being wrong), the dashpot's
-    last force 0."""
+    last force 0, the last step's dissipation (``last_dissipated_j``, since 2026-12-24) 0:
+    every step sets it, so only the rows of the resumed run's first step miss its half."""
     names = stored.dtype.names
     if names == new_accumulators().dtype.names:
         return stored

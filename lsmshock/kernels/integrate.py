@@ -268,6 +268,7 @@ def run_steps(nsteps, ctl, p, b, springs, law, pairs, slots, drive, acc):
             free_part, driven_fx = friction_full_step(p, drive, h, h_spin)
             booked -= free_part + h_plate * (push + fx) * driven_fx
         a["friction_j"] += booked * dt
+        a["last_dissipated_j"] = (booked + power) * dt
         mean_fx = 0.5 * (a["drive_fx_n"] + fx)  # trapezoid over the step
         mean_fy = 0.5 * (a["drive_fy_n"] + fy)
         # v_drive is the drift velocity V(n+½) of the step (constant for a piston)

@@ -222,6 +222,10 @@ ACC_DTYPE = np.dtype(
         # the momentum the driven particles carried when a pulse released them
         ("released_momentum_x_kg_m_s", "f8"),
         ("released_momentum_y_kg_m_s", "f8"),
+        # the dashpot's and friction's energy booked in the last step: at a step boundary
+        # the integrator has applied half of that step's force, so the ledger counts half
+        # of it (observables.Observed.dissipated_j, docs/model.md §8b)
+        ("last_dissipated_j", "f8"),
     ]
 )
 

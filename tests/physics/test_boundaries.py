@@ -66,6 +66,8 @@ def pulse(kind: str, end: str, t_end_s: float) -> dict:
     assert sim.drive.release_step < sim.step and not sim.drive.held
     return sim.diagnostics() | {
         "dashpot_j": sim.state.accumulator("dashpot_j"),
+        "friction_j": sim.state.accumulator("friction_j"),
+        "last_dissipated_j": sim.state.accumulator("last_dissipated_j"),
         "left_after_pass": first["kinetic_energy_j"] + first["elastic_energy_j"],
     }
 
@@ -79,13 +81,16 @@ def test_the_dashpot_absorbs_an_elastic_pulse(kind):
     reflected at once). 100 ns
     after (several crossings of the tail) the dashpot holds the input (the piston's work,
     its kinetic energy at the release included) to 1e-3: measured 5.9e-4 and 5.9e-4
-    left in the strip; the ledger closes to 4e-5."""
+    left in the strip; the ledger closes to 5.5e-5 and 5.3e-5 (4e-5 with the dashpot
+    booked at the half step, before 2026-12-24)."""
     d = pulse(kind, "absorbing", 100e-9)
     put_in = d["work_done_j"]
     assert d["broken_bonds"] == 0 and d["initial_kinetic_energy_j"] == 0
     assert d["left_after_pass"] < 1e-2 * put_in, d["left_after_pass"] / put_in
     assert d["dashpot_j"] == pytest.approx(put_in, rel=1e-3)
-    assert d["dissipated_energy_j"] == d["dashpot_j"]  # no contact, no friction
+    assert d["friction_j"] == 0  # no contact, no friction: the dashpot's alone, half of
+    # its last step left out (at a step boundary half of that step's force is applied)
+    assert d["dissipated_energy_j"] == d["dashpot_j"] - 0.5 * d["last_dissipated_j"]
     assert d["kinetic_energy_j"] + d["elastic_energy_j"] < 1e-3 * put_in
     assert abs(d["unaccounted_energy_j"]) < 1e-4 * put_in
 
@@ -107,10 +112,11 @@ def test_the_production_setting_on_a_dense_strip(tmp_path):
     crosses the contact interface into the trap (the rear moves on at v_p: measured
     mean 1.003 v_p, ringing within 3 %) and reaches the dashpot; no bond breaks; the
     ledger closes to the integration error at dt 0.9 x (measured -3.56e-3 of the input
-    at 1 ns, -1.15e-3 at 3 ns, -9.8e-4 at the end, after the dashpot took 31 % of the
-    input; -8.3e-4, -2.6e-4 and -5.1e-4 at dt 0.45 x: second order until the wave meets
-    the dashpot, first order after it; -6.5e-4 at the end while the ledger booked the
-    dashpot and friction at the half step, before 2026-12-24; asserted below 1e-3 at the end; the
+    at 1 ns, -1.15e-3 at 3 ns, -4.6e-6 at the end, after the dashpot took 31 % of the
+    input; -8.3e-4, -2.6e-4 and -3.5e-6 at dt 0.45 x; at the end -6.5e-4 while the
+    ledger booked the dashpot and friction at the half step, and -9.8e-4 at the full step
+    with the whole last step counted: both first-order errors, before 2026-12-24;
+    asserted below 1e-4 at the end; the
     row at 23 ns, right after a pair-list rebuild, read +2.8e-3 until elastic_energy
     recomputed the pair contacts' energy: the test after this one)."""
     cfg = load_config(
@@ -139,7 +145,7 @@ def test_the_production_setting_on_a_dense_strip(tmp_path):
     last = rows[-1]
     assert last["broken_bonds"] == 0
     assert last["dissipated_energy_j"] > 0.2 * last["work_done_j"]  # the dashpot took it
-    assert abs(last["unaccounted_energy_j"]) < 1e-3 * last["work_done_j"]
+    assert abs(last["unaccounted_energy_j"]) < 1e-4 * last["work_done_j"]
 
 
 def production_strip() -> Simulation:

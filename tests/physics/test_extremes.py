@@ -318,8 +318,8 @@ def test_fracturing_impact_up_to_3000_m_s(kind, v):
     for the piston; asserted > 0.3 l, what a 1.7 ε overshoot would give), and the energy
     balance closes to what fracture releases.
 
-    unaccounted / input, measured: piston 1.08e-2, 1.07e-3, 8.2e-5; flyer 2.03e-3,
-    5.93e-3, 6.5e-4 (300, 1000, 3000 m/s; -9.3e-5 and -8.2e-5 at 3000 m/s with the ledger
+    unaccounted / input, measured: piston 1.08e-2, 1.08e-3, 9.8e-5; flyer 2.03e-3,
+    5.96e-3, 6.9e-4 (300, 1000, 3000 m/s; -9.3e-5 and -8.2e-5 at 3000 m/s with the ledger
     before 2026-12-24, which booked the friction at the half step); friction dissipates
     0.5 to 4.6 %. Positive is energy released by broken bonds; negative would be energy
     created (contact integration error, cf. the elastic flyer's -1.3e-4, and compressive
@@ -420,7 +420,7 @@ def test_fracture_releases_the_bond_energies_at_300_m_s():
     break (``released_at_breaks``), to within the integration error, which falls with Δt
     at first order (the energy is taken at the step, not at the half step before it as
     the rotational law books it, docs/model.md §4e). Measured at 0.2 / 0.05 x the bound:
-    unaccounted / released 0.956 / 0.989; released / (broken bonds x U_s) 1.169 / 1.137:
+    unaccounted / released 0.957 / 0.989; released / (broken bonds x U_s) 1.169 / 1.137:
     a bond breaks a little past U_s (the test is at steps) and its block holds more than
     the criterion weighs (docs/model.md §4e). The ledger before 2026-12-24 booked the
     friction at the half step and gave unaccounted / (broken x U_s) 1.092 at 0.2 x,
@@ -555,7 +555,7 @@ ENERGY_AFTER_SURFACE_BREAKS = pytest.mark.xfail(
     "(2) the net forces that incomplete surface elements leave (see the Newton tests) "
     "do work on every later step (-2.4e-2 of -2.8e-2 accrues on steps without a break "
     "at 9.3 % porosity, 30 m/s, friction 0). At 40 % porosity, 300 m/s: "
-    "unaccounted_energy_j = -7.77e-2 of the input (-7.78e-2 at dt / 4: not integration "
+    "unaccounted_energy_j = -7.74e-2 of the input (-7.77e-2 at dt / 4: not integration "
     "error; tests/physics/test_tripwires.py bounds it)",
 )
 

@@ -6,7 +6,7 @@ kernels/integrate.py ``friction_full_step`` and ``dashpot``).
 Booked at v(n+½), the ledger counted each force's own deceleration within the step as
 dissipated, an error of first order in Δt: on configs/small.toml under the rotational
 law at Δt 0.9 x the bound it was −2.0 % of the input (friction 39.1 % of it booked,
-36.9 % done), and is +0.23 % at the full step, falling 4.0x and 5.5x as Δt halves
+36.9 % done), and is +0.25 % at the full step, falling 3.7x and 4.2x as Δt halves
 (scripts/studies/friction_ledger_probe.py, docs/results/friction_ledger_probe.jsonl).
 Here the dissipation is rebuilt step by step from the forces and compared with what the
 run books; the same figures at v(n+½) differ from it, so the tests would fail on the old

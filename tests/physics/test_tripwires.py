@@ -12,7 +12,7 @@ thread count, tests/cli/test_run.py), bounds about 10 % above them:
 - one void (GEOMETRIES), 300 m/s piston, 300 steps: momentum − impulse = +6.2e-3 of the
   impulse (the xfail's reason, written earlier, says +0.54 %); rotational 1.6e-15;
 - 40 % porosity, the same: +1.73e-2 (reason: 1.6 %); rotational 4e-16; energy
-  unaccounted = -7.77e-2 of the input (reason: -7.6e-2); rotational -2.6e-4 (+4.85e-3
+  unaccounted = -7.74e-2 of the input (reason: -7.6e-2); rotational +3.0e-5 (+4.85e-3
   and -7.85e-2 while the ledger booked the friction at the half step, before 2026-12-24);
 - configs/small.toml to its end (50 ns, a 300 m/s flyer): p / p0 − 1 = +1.71e-2 at the
   end, +2.6e-2 at its largest (20 ns); rotational below 1e-14 on every row;
@@ -51,8 +51,8 @@ MOMENTUM_DRIFT = {
 }
 #: the 40 % porous run's unaccounted energy / input: (lowest, highest) allowed
 ENERGY_AT_40PC = {
-    "seed": (-8.6e-2, 0.02),  # measured -7.77e-2: energy created
-    "rotational": (-5e-4, 5e-4),  # measured -2.63e-4: integration error
+    "seed": (-8.6e-2, 0.02),  # measured -7.74e-2: energy created
+    "rotational": (-1e-4, 1e-4),  # measured +2.96e-5: integration error
 }
 #: configs/small.toml: |p / p0 − 1| at the end and at its largest over the series rows
 SMALL_DRIFT = {

@@ -74,8 +74,9 @@ def _as_version_1(state, with_pairs: bool) -> dict:
 def test_version_1_is_read_and_resumes_onto_the_same_trajectory(stepped):
     old = state_from_arrays(_as_version_1(stepped.state, with_pairs=True))
     assert old.acc.dtype == ACC_DTYPE
-    _same(stepped.state, old, but=NOT_KEPT_BEFORE)
+    _same(stepped.state, old, but=(*NOT_KEPT_BEFORE, "last_dissipated_j"))
     assert all(np.isnan(old.acc[name][0]) for name in NOT_KEPT_BEFORE)
+    assert old.acc["last_dissipated_j"][0] == 0  # not in version 1; the next step sets it
     cfg = stepped.cfg
     ahead, resumed = Simulation(stepped.sample, cfg), Simulation(stepped.sample, cfg)
     ahead.restore(stepped.state.copy())
