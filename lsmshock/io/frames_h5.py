@@ -90,9 +90,7 @@ CHUNKINGS = ("component", "interleaved")
 def _storage(n: int, spec: FieldSpec, chunking: str = "component") -> dict:
     """One frame per chunk, at most CHUNK_BYTES; gzip 1 + shuffle. ``chunking``:
     "component" (one component per chunk) or "interleaved" (all of a particle's
-    components in one chunk, the layout before 2026-12-24)."""
-    if chunking not in CHUNKINGS:
-        raise ValueError(f"chunking must be one of {CHUNKINGS}, not {chunking!r}")
+    components in one chunk, the layout before 2026-12-24; FrameWriter checks it)."""
     together = spec.components if chunking == "interleaved" else 1
     rows = max(1, min(n, CHUNK_BYTES // (together * spec.dtype.itemsize)))
     chunks = (1, rows) if spec.components == 1 else (1, rows, together)

@@ -56,7 +56,8 @@ def probe(dt_safety: float) -> dict:
         v_half = st.v.copy()
         v_half[free] -= h * st.f[free]
         w_half = st.omega.copy()  # driven particles: ω = 0 at every step
-        w_half[free[: len(w_half)]] -= h_spin * st.moment[free[: len(w_half)]]
+        if sim.net.rotational:
+            w_half[free] -= h_spin * st.moment[free]
         ff, mf = friction_at(sim.net, st, sim.stepper, v_half, w_half)
         half -= dt * (np.sum(ff * v_half) + np.sum(mf * w_half))
         full -= dt * (np.sum(ff * st.v) + np.sum(mf * st.omega))

@@ -58,7 +58,8 @@ def step_and_rebuild(sim: Simulation, steps: int) -> dict:
         plate = 0.5 * dt * record.inv_mass * (record.push + st.f[~free, 0].sum())
         v_half[~free, 0] -= plate
         w_half = st.omega.copy()  # driven particles: ω = 0 at every step
-        w_half[free[: len(w_half)]] -= h_spin * st.moment[free[: len(w_half)]]
+        if sim.net.rotational:
+            w_half[free] -= h_spin * st.moment[free]
         ff, mf = friction_at(sim.net, st, sim.stepper, v_half, w_half)
         out["friction_half"] -= dt * (np.sum(ff * v_half) + np.sum(mf * w_half))
         out["friction_full"] -= dt * (np.sum(ff * st.v) + np.sum(mf * st.omega))
