@@ -13,14 +13,11 @@ from lsmshock.config import Config
 from lsmshock.kernels import bonds as kb
 from lsmshock.kernels import fast_contact as fc
 from lsmshock.kernels import pairs as kp
-from lsmshock.kernels.records import CellGrid, ContactLaw, PairList, Particles
+from lsmshock.kernels.records import NO_GRID, ContactLaw, PairList, Particles, cell_grid
 from lsmshock.network import Network
 
 #: the bits of a particle with all six bonds intact (Particles.intact)
 ALL_SLOTS = np.uint8(0b111111)
-
-#: the grid of kernels/fast_contact.py when no candidate is fast
-NO_GRID = CellGrid(0.0, 1.0, 1, 1, np.zeros(2, np.int64), np.zeros(0, np.int64))
 
 
 def contact_law(net: Network, cfg: Config, dt_bound_s: float) -> ContactLaw:
@@ -129,7 +126,7 @@ class PairPolicy:
         # pair list's (l + the largest skin) serve, without binning the slow ones again
         if len(fast) and len(slow):
             x_min, cell_w, nx, ny, start, order = cells
-            grid = CellGrid(x_min, cell_w, nx, ny, start, slow[order])
+            grid = cell_grid(x_min, cell_w, nx, ny, start, slow[order])
         else:
             grid = NO_GRID
         half_skin2 = (0.5 * skin) ** 2

@@ -22,7 +22,6 @@ from lsmshock.kernels import contact as kc
 from lsmshock.kernels import fast_contact as fc
 from lsmshock.kernels import integrate as ki
 from lsmshock.kernels import rotational as kr
-from lsmshock.kernels.records import Particles
 from lsmshock.network import Network
 from lsmshock.state import State
 
@@ -136,18 +135,11 @@ def bond_forces_at(
     rad under the rotational law, zero when None) over the ``intact`` bonds, without the
     fracture check (nothing is changed)."""
     b = net.record._replace(thr2=np.full((1, 1), np.inf), uniform_thr=True)
-    p = Particles(u=u, v=np.zeros_like(u), f=np.zeros_like(u), intact=intact.copy())
-    if not net.rotational:
+    p = State.at_rest(net, u, intact, theta).particles
+    if net.rotational:
+        kr.rotational_forces(p, b, net.spring_law, 0.0)
+    else:
         kb.bond_forces(p, b)
-        return p.f
-    n = net.n
-    p = p._replace(
-        theta=np.zeros(n) if theta is None else theta,
-        omega=np.zeros(n),
-        moment=np.zeros(n),
-        fracture=np.zeros(n),
-    )
-    kr.rotational_forces(p, b, net.spring_law, 0.0)
     return p.f
 
 

@@ -26,7 +26,8 @@ class Simulation:
     config's (no bound is checked: the caller's choice, as in the stability tests).
 
     Attributes: ``net`` (network.Network), ``loading`` (loading.Loading), ``stepper``
-    (its ``drive`` the loading's state machine), ``state`` (state.State), ``dt_s``,
+    (its ``drive`` the loading's state machine), ``state`` (state.State), ``dt_s`` (read
+    only),
     ``dt_bound_s`` (the stability bound, s), ``kinetic0_j`` (kinetic energy at t = 0),
     ``momentum0_x`` (x momentum at t = 0, kg m/s: a flyer's).
     """
@@ -36,12 +37,25 @@ class Simulation:
         self.net = build_network(sample, cfg)
         self.loading = build_loading(sample, cfg)
         self.dt_bound_s = self.net.stable_dt()
-        self.dt_s = time_step(self.net, cfg) if dt_s is None else dt_s
-        self.stepper = Stepper(self.net, self.loading, cfg, self.dt_s)
+        dt_s = time_step(self.net, cfg) if dt_s is None else dt_s
+        self.stepper = Stepper(self.net, self.loading, cfg, dt_s)
         self.state = State.initial(self.net, self.loading)
         self.kinetic0_j = obs.kinetic_energy(self.net, self.state, self.drive.not_driven)
         self.momentum0_x = obs.momentum_x(self.net, self.state, self.drive.not_driven)
         self.stepper.begin(self.state)
+
+    @property
+    def dt_s(self) -> float:
+        """The time step (s), the stepper's: fixed for the Simulation's life."""
+        return self.stepper.dt_s
+
+    @dt_s.setter
+    def dt_s(self, value: float) -> None:
+        raise AttributeError(
+            "Simulation.dt_s is fixed: the release step, the pair-list skin time and the "
+            "flush-to-zero floor were derived from it; a different time step is a new "
+            "Simulation(sample, cfg, dt_s=...)"
+        )
 
     @property
     def drive(self):

@@ -20,6 +20,9 @@ from lsmshock.network import Network
 ARRAYS = ("u", "v", "f", "intact", "acc", "slot_power", "slot_energy", "stick")
 #: the rotational law's arrays: size n under it, size 0 under the seed law
 SPIN = ("theta", "omega", "moment", "fracture")
+#: State's fields that are not state: one step's scratch, zero at every step boundary,
+#: so not in a checkpoint (io/checkpoint.py) and started at zero by a reader
+SCRATCH = ("friction",)
 
 
 @dataclass(eq=False)
@@ -37,9 +40,13 @@ class State:
     (rad), omega (n,) angular velocity (rad/s), moment (n,) the last step's moment
     (N m), fracture (n,) energy released by broken bonds, cumulative (J).
 
-    One field is not state: ``friction`` (n, 3), the friction scratch of the step being
-    taken (``stepping``), all zeros at every step boundary, so a checkpoint leaves it out
-    and a restored state starts it at zero.
+    One field is not state (``SCRATCH``): ``friction`` (n, 3), the friction scratch of
+    the step being taken (``stepping``), all zeros at every step boundary, so a
+    checkpoint leaves it out and a restored state starts it at zero.
+
+    The kernels' Particles record is built here only (``particles``); a pass at other
+    displacements than a run's (observables.bond_forces_at) takes a scratch State
+    (``at_rest``).
     """
 
     step: int
@@ -68,16 +75,30 @@ class State:
     def initial(cls, net: Network, loading: Loading) -> State:
         """At rest and intact, but for the initial velocities (a flyer) and the driven
         columns at their drive velocity; no force yet."""
+        state = cls.at_rest(net, np.zeros((net.n, 2)), net.intact0)
+        state.v = loading.v0.copy()
+        state.v[loading.driven] = loading.v_drive
+        return state
+
+    @classmethod
+    def at_rest(
+        cls, net: Network, u: np.ndarray, intact: np.ndarray, theta: np.ndarray | None = None
+    ) -> State:
+        """At displacements ``u`` (n, 2) m (the array itself) with the bonds ``intact``
+        (a copy) and, under the rotational law, the rotations ``theta`` (n,) rad (the
+        array itself; zero when None), at rest, with no force, step 0 and zeroed
+        accumulators: the start of a run (``initial``) or a scratch state for a pass
+        that reports without stepping (observables.bond_forces_at)."""
         n = net.n
-        v = loading.v0.copy()
-        v[loading.driven] = loading.v_drive
         spin = {name: np.zeros(n if net.rotational else 0) for name in SPIN}
+        if theta is not None and net.rotational:
+            spin["theta"] = theta
         return cls(
             step=0,
-            u=np.zeros((n, 2)),
-            v=v,
+            u=u,
+            v=np.zeros((n, 2)),
             f=np.zeros((n, 2)),
-            intact=net.intact0.copy(),
+            intact=intact.copy(),
             acc=new_accumulators(),
             slot_power=np.zeros(n),
             slot_energy=np.zeros(n),
@@ -87,7 +108,9 @@ class State:
 
     @property
     def particles(self) -> Particles:
-        """The kernels' view of u, v, f and intact (the same arrays)."""
+        """The kernels' view of u, v, f, intact and the rotational law's arrays (the same
+        arrays): the one place a Particles record is built (``stepping`` and the
+        observables derive theirs from it by ``_replace``)."""
         return Particles(
             u=self.u,
             v=self.v,

@@ -57,7 +57,8 @@ def time_step(net: Network, cfg: Config) -> float:
 
 class Stepper:
     """Velocity Verlet on ``net`` under ``cfg`` with the step ``dt_s`` (s), which the caller
-    chose (``time_step`` for the config's; no bound is checked here).
+    chose (``time_step`` for the config's; no bound is checked here); ``dt_s`` is read
+    only.
 
     ``drive`` is the loading's state machine (loading.Drive), ``law`` the contact law and
     ``pair_policy`` how pair lists are built (contact.py), ``control`` the kernels'
@@ -65,7 +66,7 @@ class Stepper:
     """
 
     def __init__(self, net: Network, loading: Loading, cfg: Config, dt_s: float):
-        self.net, self.dt_s = net, dt_s
+        self.net = net
         self.drive = Drive(loading, cfg, net.mass_kg, dt_s)
         self.law = contact_law(net, cfg, net.stable_dt())
         self.pair_policy = PairPolicy.of(net, cfg, dt_s)
@@ -79,6 +80,19 @@ class Stepper:
             u_tiny=1e-24 * l,  # flush-to-zero, kernels/integrate.py
             v_tiny=1e-24 * l / dt_s,
             rebuild_after=cfg.contact.rebuild_after_steps,
+        )
+
+    @property
+    def dt_s(self) -> float:
+        """The time step (s), ``control.dt``: fixed for the stepper's life."""
+        return self.control.dt
+
+    @dt_s.setter
+    def dt_s(self, value: float) -> None:
+        raise AttributeError(
+            "Stepper.dt_s is fixed: the drive's release step, the pair-list skin time and "
+            "the flush-to-zero floor were derived from it; a different time step is a new "
+            "Stepper(net, loading, cfg, dt_s=...) (or Simulation(sample, cfg, dt_s=...))"
         )
 
     def begin(self, state: State) -> None:

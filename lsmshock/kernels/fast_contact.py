@@ -30,27 +30,27 @@ import numpy as np
 from lsmshock.kernels import njit
 from lsmshock.kernels.contact import pair_force, relative_velocity
 from lsmshock.kernels.pairs import bin_cells
-from lsmshock.kernels.records import CellGrid
+from lsmshock.kernels.records import cell_grid
 
 FAST_MAX = 256  # fast candidates served here; any beyond (slower) keep a clipped skin
 
 
-@njit()
 def fast_grid(ref, slow, cell_min, width):
     """Cells of the slow candidates' positions ``ref[slow]`` (m): cells at least
-    ``cell_min`` wide in x and y, periodic in y (period ``width``), by ``contact.bin_cells``
+    ``cell_min`` wide in x and y, periodic in y (period ``width``), by ``pairs.bin_cells``
     (a lone column may be narrower when all x lie closer: a fast particle is clipped
     into it). The narrowest grid the search allows (``cell_min`` = l + the largest slow
     half skin); the solver instead reuses the pair list's wider cells
     (``pairs.build_pairs_cells``), and the tests check ``fast_contacts`` on both.
 
-    Returns a CellGrid: candidate positions of cell q = cy nx + cx are
-    ``order[start[q]:start[q + 1]]``.
+    Plain Python around the compiled ``bin_cells``: the grid is made by
+    ``records.cell_grid``, as everywhere else. Returns a CellGrid: candidate positions of
+    cell q = cy nx + cx are ``order[start[q]:start[q + 1]]``.
     """
     if slow.shape[0] == 0:
-        return CellGrid(0.0, cell_min, 1, 1, np.zeros(2, np.int64), np.zeros(0, np.int64))
+        return cell_grid(0.0, cell_min, 1, 1, np.zeros(2, np.int64), np.zeros(0, np.int64))
     xmin, cell_w, nx, ny, _, start, order = bin_cells(ref, slow, cell_min, width)
-    return CellGrid(xmin, cell_w, nx, ny, start, slow[order])
+    return cell_grid(xmin, cell_w, nx, ny, start, slow[order])
 
 
 @njit(inline=True)

@@ -128,7 +128,12 @@ class ContactLaw(NamedTuple):
 
 class CellGrid(NamedTuple):
     """Cells of the slow candidates for the fast ones' search (kernels/fast_contact.py):
-    the points of cell q = cy nx + cx are ``order[start[q]:start[q + 1]]``."""
+    the points of cell q = cy nx + cx are ``order[start[q]:start[q + 1]]`` (built by
+    ``cell_grid``; ``NO_GRID`` when no candidate is fast).
+
+    x0 (m) the left edge, cell_w (m) the cells' width in x, nx, ny the cells along x and
+    y; start (nx ny + 1,) i8, order (s,) i8 particle indices.
+    """
 
     x0: float
     cell_w: float
@@ -136,6 +141,19 @@ class CellGrid(NamedTuple):
     ny: int
     start: np.ndarray
     order: np.ndarray
+
+
+def cell_grid(x0, cell_w, nx, ny, start, order) -> CellGrid:
+    """The one builder of CellGrid: the pair-list build (``lsmshock.contact.PairPolicy
+    .build``), the checkpoint's reader, ``fast_contact.fast_grid`` and ``NO_GRID``. The
+    scalars as Python float and int (the kernels' types, whatever the caller had)."""
+    return CellGrid(
+        x0=float(x0), cell_w=float(cell_w), nx=int(nx), ny=int(ny), start=start, order=order
+    )
+
+
+#: the grid when no candidate is fast (one empty cell)
+NO_GRID = cell_grid(0.0, 1.0, 1, 1, np.zeros(2, np.int64), np.zeros(0, np.int64))
 
 
 class PairList(NamedTuple):

@@ -1,33 +1,23 @@
-"""scripts/bench_lammps.py's bpm/rotational style runs on a small lattice, breaks nothing and
-counts the same bonds as bpm/spring (so their bond-updates/s compare). The run is skipped
-unless the script's LAMMPS venv is already installed (the test never installs it)."""
+"""lsmshock.lammps_bench (scripts/bench_lammps.py's library): the bpm/rotational style runs
+on a small lattice, breaks nothing and counts the same bonds as bpm/spring (so their
+bond-updates/s compare). The run is skipped unless the LAMMPS venv is already installed
+(the test never installs it)."""
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "scripts"))
-import bench_lammps as bl  # noqa: E402
+from lsmshock import lammps_bench as lb
 
-
-def _installed() -> bool:
-    venv = bl.venv_dir()
-    marker = venv / bl._MARKER
-    if not marker.exists() or marker.read_text().strip() != bl.LAMMPS_REQUIREMENT:
-        return False
-    return bl._find_lmp(venv) is not None
-
-
-needs_lammps = pytest.mark.skipif(not _installed(), reason="LAMMPS venv of bench_lammps absent")
+needs_lammps = pytest.mark.skipif(
+    lb.installed_lmp() is None, reason="LAMMPS venv of lsmshock.lammps_bench absent"
+)
 
 COLS, ROWS = 12, 8
 
 
 def test_rotational_input_uses_the_bpm_sphere_set_up():
-    lines = bl._input_script(COLS, ROWS, 20, 5, "bpm/rotational").splitlines()
+    lines = lb.input_script(COLS, ROWS, 20, 5, "bpm/rotational").splitlines()
     for line in (
         "atom_style bpm/sphere",
         "newton on off",
@@ -46,8 +36,8 @@ def test_rotational_input_uses_the_bpm_sphere_set_up():
 
 @needs_lammps
 def test_rotational_runs_breaks_nothing_and_counts_bpm_spring_bonds():
-    rot = bl.lammps_rate(COLS, ROWS, steps=20, warmup=5, bond_style="bpm/rotational")
-    spring = bl.lammps_rate(COLS, ROWS, steps=20, warmup=5, bond_style="bpm/spring")
+    rot = lb.lammps_rate(COLS, ROWS, steps=20, warmup=5, bond_style="bpm/rotational")
+    spring = lb.lammps_rate(COLS, ROWS, steps=20, warmup=5, bond_style="bpm/spring")
     assert rot["n_particles"] == COLS * ROWS
     assert rot["n_bonds"] == spring["n_bonds"] == (3 * COLS - 2) * ROWS
     assert rot["n_bonds_end"] == rot["n_bonds"]

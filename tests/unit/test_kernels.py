@@ -21,12 +21,12 @@ from lsmshock.kernels.pairs import (
 )
 from lsmshock.kernels.records import (
     Bonds,
-    CellGrid,
     ContactLaw,
     Drive,
     Particles,
     SlotContacts,
     Stepping,
+    cell_grid,
 )
 from lsmshock.network import build_network
 from lsmshock.sample import build_sample
@@ -489,7 +489,7 @@ def test_fast_contacts_with_the_slow_pair_list_equal_every_pair_in_reach(grid_fr
             xy_build, slow, reach, width, cand, nbr
         )
         assert cell_w >= 1 + skin
-        grid = CellGrid(x_min, cell_w, nx, ny, start, slow[order])
+        grid = cell_grid(x_min, cell_w, nx, ny, start, slow[order])
     pairs = pair_list(cand, offsets, partners, fast, grid)
     contact_forces(p, b, law, pairs, True)
     total = fast_contacts(p, b, law, pairs, True)
@@ -563,7 +563,8 @@ def test_friction_scratch_and_its_full_step_booking():
     """With ``p.friction`` kept, the slot contacts add to it exactly their force with
     friction less the same without (the friction's part), and ``friction_full_step``
     returns its NumPy twin Σ h f · F_fr over free particles missing a bond, and zeroes
-    what it read; the same for 1 and 2 threads (fixed blocks)."""
+    what it read; the same for 1 and 2 threads (fixed blocks; 1 alone where Numba has
+    one, as under NUMBA_NUM_THREADS=1)."""
     import numba
 
     from lsmshock.kernels.contact import SUM_BLOCK, slot_contacts
@@ -603,7 +604,7 @@ def test_friction_scratch_and_its_full_step_booking():
     before = numba.get_num_threads()
     got = []
     try:
-        for threads in (1, 2):
+        for threads in sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)}):
             numba.set_num_threads(threads)
             scratch = fr.copy()
             p = particles(u, intact, total, v)._replace(friction=scratch)
