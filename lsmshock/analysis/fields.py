@@ -12,6 +12,10 @@
   edges. A uniform translation then gives zero arrows, while fragments that slip or spin
   against their neighbours show as vortices. Subtracting a local (not the global) mean
   removes the bulk particle velocity behind the shock, which varies along x.
+- Spin map (rotational law): the particles' angular velocity ω (rad/s) averaged in the
+  same cells as the relative velocity (``cell_mean``), drawn under the arrows. It is the
+  particles' own rotation, not the vorticity of v: a fragment turning rigidly shows its
+  turn both as a vortex of arrows and as a patch of ω of the same sign and rate.
 - Scalar maps: the mean of any per-particle value on a regular grid (as an image, row =
   y bin), with y folded into the period.
 
@@ -54,6 +58,51 @@ def field_map(
     return mean
 
 
+def cell_edges(
+    window: tuple[float, float, float, float], cell_m: float, width_m: float
+) -> tuple[np.ndarray, np.ndarray, bool]:
+    """(x_edges, y_edges, periodic): the cells of the relative-velocity map of ``window`` =
+    (x0, x1, y0, y1) m. Cells of side ``cell_m`` start at (x0, y0) and are as many as cover
+    the window (the last ones may reach past x1, y1); when the window spans the whole
+    width (y1 − y0 >= W, ``periodic``), the y cells are resized to tile the period."""
+    x0, x1, y0, y1 = (float(v) for v in window)
+    if not (x1 > x0 and y1 > y0):
+        raise ValueError(f"window (x0, x1, y0, y1) = {window} must have x1 > x0 and y1 > y0")
+    if cell_m <= 0:
+        raise ValueError(f"cell_m must be positive, not {cell_m}")
+    nx = max(1, int(np.ceil((x1 - x0) / cell_m - 1e-9)))
+    periodic = y1 - y0 >= width_m * (1 - 1e-9)
+    if periodic:
+        ny = max(1, int(round(width_m / cell_m)))
+        cell_y = width_m / ny
+    else:
+        ny = max(1, int(np.ceil((y1 - y0) / cell_m - 1e-9)))
+        cell_y = cell_m
+    return x0 + cell_m * np.arange(nx + 1), y0 + cell_y * np.arange(ny + 1), periodic
+
+
+def cell_mean(
+    position: np.ndarray,
+    values: np.ndarray,
+    window: tuple[float, float, float, float],
+    cell_m: float,
+    width_m: float,
+) -> tuple[np.ndarray, tuple[float, float, float, float]]:
+    """(mean, extent): the mean of ``values`` (n,) per cell of the relative-velocity map's
+    grid (``cell_edges``; the same (ny, nx) as its X, Y), NaN in empty cells, and the
+    grid's extent (x_lo, x_hi, y_lo, y_hi) m, which the last cells may take past the
+    window. y is folded into the period first. The spin map: ``values`` = ω (rad/s)."""
+    position = np.asarray(position, dtype=np.float64)
+    values = np.asarray(values, dtype=np.float64)
+    if position.ndim != 2 or position.shape[1] != 2 or values.shape != position.shape[:1]:
+        raise ValueError(f"position {position.shape} must be (n, 2), values {values.shape} (n,)")
+    x_edges, y_edges, _ = cell_edges(window, cell_m, width_m)
+    yf = wrap_periodic(position[:, 1], width_m, float(y_edges[0]))
+    mean, _ = bin_mean_2d(position[:, 0], yf, values, x_edges, y_edges)
+    extent = (float(x_edges[0]), float(x_edges[-1]), float(y_edges[0]), float(y_edges[-1]))
+    return mean, extent
+
+
 def relative_velocity(
     position: np.ndarray,
     velocity: np.ndarray,
@@ -70,11 +119,7 @@ def relative_velocity(
     exactly and the moving average wraps around in y; otherwise it is cut at the window's
     edges like in x. U, V are NaN in empty cells.
     """
-    x0, x1, y0, y1 = (float(v) for v in window)
-    if not (x1 > x0 and y1 > y0):
-        raise ValueError(f"window (x0, x1, y0, y1) = {window} must have x1 > x0 and y1 > y0")
-    if cell_m <= 0:
-        raise ValueError(f"cell_m must be positive, not {cell_m}")
+    x_edges, y_edges, periodic = cell_edges(window, cell_m, width_m)
     if mean_cells < 0:
         raise ValueError(f"mean_cells must be >= 0, not {mean_cells}")
     position = np.asarray(position, dtype=np.float64)
@@ -84,18 +129,7 @@ def relative_velocity(
             f"position {position.shape} and velocity {velocity.shape} must both be (n, 2)"
         )
 
-    nx = max(1, int(np.ceil((x1 - x0) / cell_m - 1e-9)))
-    periodic = y1 - y0 >= width_m * (1 - 1e-9)
-    if periodic:
-        ny = max(1, int(round(width_m / cell_m)))
-        cell_y = width_m / ny
-    else:
-        ny = max(1, int(np.ceil((y1 - y0) / cell_m - 1e-9)))
-        cell_y = cell_m
-    x_edges = x0 + cell_m * np.arange(nx + 1)
-    y_edges = y0 + cell_y * np.arange(ny + 1)
-
-    yf = wrap_periodic(position[:, 1], width_m, y0)
+    yf = wrap_periodic(position[:, 1], width_m, float(y_edges[0]))
     cell_v, count = bin_mean_2d(position[:, 0], yf, velocity, x_edges, y_edges)  # (ny, nx, 2)
     occupied = count > 0
     filled = np.where(occupied[..., None], cell_v, 0.0)

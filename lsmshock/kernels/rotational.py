@@ -34,8 +34,8 @@ written once a step by ``fill_half``) by the angle-sum formulas. An intact bond'
 small (at most √(2 U_s / ks_break) / l, 0.016 rad with the shipped energies), so the
 atan2 is a six-term series there (to 1/32 rad), and so are cos θ/2, sin θ/2 of a particle that has
 barely turned (``atan_small``, ``half_turn``): the same numbers as the trigonometric
-functions to round-off, at a fraction of their cost (docs/performance.md, "The rotational
-kernel's trigonometry"). The NumPy twin (tests/reference.py) takes the definition
+functions to round-off, at a fraction of their cost (docs/rotational-law.md, "The free
+choices, measured": speed). The NumPy twin (tests/reference.py) takes the definition
 literally: absolute atan2 of r minus φ0, minus θ̄, wrapped.
 
 The two ends of a bond compute bitwise-equal δn, γ, Δθ² (r_ji = −r_ij and e_ji = −e_ij

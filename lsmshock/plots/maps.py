@@ -210,6 +210,15 @@ def _nice(v: float) -> float:
     return float(max(m for m in (1.0, 2.0, 5.0) if m * p <= v * (1 + 1e-12)) * p)
 
 
+def spin_limits(omega) -> tuple[float, float]:
+    """(−s, s): a colour range symmetric about 0 for a map of ω (rad/s), s the largest
+    |ω| of its finite cells (1 when there is none, or all are 0)."""
+    w = np.abs(np.asarray(omega, dtype=np.float64))
+    w = w[np.isfinite(w)]
+    s = float(w.max()) if w.size and w.max() > 0 else 1.0
+    return -s, s
+
+
 def relative_velocity_figure(
     X,
     Y,
@@ -220,11 +229,19 @@ def relative_velocity_figure(
     *,
     background_label: str = "",
     background_cmap: str = "Greys",
+    background_extent=None,
+    background_limits: tuple[float, float] | None = None,
     title: str | None = None,
 ) -> Figure:
     """Relative velocity v − ⟨v⟩ (arrows, m/s, with a reference arrow) over a window, on an
-    optional background image (ny, nx) spanning extent = (x0, x1, y0, y1) m; slipping and
-    rotating shatters show as shear bands and vortices (at most MAX_ARROWS arrows)."""
+    optional background image (ny, nx) with its colour bar; slipping and rotating shatters
+    show as shear bands and vortices (at most MAX_ARROWS arrows).
+
+    ``extent`` = (x0, x1, y0, y1) m: the axes' range (and the image's, unless
+    ``background_extent`` gives the image its own, e.g. the cells' edges, which may reach
+    past the window). ``background_limits``: the colour range (vmin, vmax), else the
+    image's. The rotational law's spin map is such a background: cell-mean ω in rad/s on
+    a diverging map symmetric about 0 (``spin_limits``)."""
     X, Y, U, V = (np.asarray(a, dtype=np.float64).ravel() for a in (X, Y, U, V))
     ok = np.isfinite(X) & np.isfinite(Y) & np.isfinite(U) & np.isfinite(V)
     if extent is None:
@@ -235,12 +252,18 @@ def relative_velocity_figure(
     h = float(np.clip(w * (y1 - y0) / max(x1 - x0, 1e-30), 2.0, 9.0))
     fig, ax = plt.subplots(figsize=(8.5, h + 1.2), layout="constrained")
     if background is not None:
+        bx0, bx1, by0, by1 = (
+            (x0, x1, y0, y1) if background_extent is None else map(float, background_extent)
+        )
+        lo, hi = (None, None) if background_limits is None else background_limits
         im = ax.imshow(
             np.ma.masked_invalid(np.asarray(background, dtype=np.float64)),
             origin="lower",
-            extent=(x0 * f, x1 * f, y0 * f, y1 * f),
+            extent=(bx0 * f, bx1 * f, by0 * f, by1 * f),
             cmap=plt.get_cmap(background_cmap).with_extremes(bad="white"),
             interpolation="nearest",
+            vmin=lo,
+            vmax=hi,
         )
         fig.colorbar(im, ax=ax, label=background_label, shrink=0.9)
     idx = np.flatnonzero(ok)[:: max(1, int(np.ceil(ok.sum() / MAX_ARROWS)))]

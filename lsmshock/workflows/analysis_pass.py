@@ -5,6 +5,10 @@ Per frame: the y-averaged profile (``analysis.profiles``), crack counts and frag
 (``analysis.damage``), the void free areas (``analysis.voids``), the gauge readings; at the
 map frames (``analysis.map_times_s``) also the maps and the export. The tables and the
 summary are made from what it returns (``workflows/analyze.py``).
+
+A rotational-law run's frames also hold ``rotation_rad`` and ``angular_velocity_rad_s``
+(frames.py SPIN): the pass reads them at the map frames, for the spin map under the
+relative velocity and for the export's per-particle columns; a seed-law run has neither.
 """
 
 from __future__ import annotations
@@ -20,8 +24,8 @@ from lsmshock.analysis import damage as dmg
 from lsmshock.analysis import fields, gauges, profiles
 from lsmshock.analysis import voids as vds
 from lsmshock.config import Config
-from lsmshock.frames import FIELDS
-from lsmshock.io.frames_h5 import frame_times, iter_frames
+from lsmshock.frames import FIELDS, SPIN
+from lsmshock.io.frames_h5 import field_specs, frame_times, iter_frames, read_frame
 from lsmshock.io.network_h5 import read_network
 from lsmshock.io.sample_h5 import read_sample
 from lsmshock.network import build_network
@@ -30,6 +34,14 @@ from lsmshock.sample.lattice import REGION_SAMPLE
 from lsmshock.schema import ConfigError
 
 FRAME_FIELDS = list(FIELDS)  # the fields every run writes (frames.py)
+SPIN_FIELDS = list(SPIN)  # what a rotational-law run adds: θ (rad), ω (rad/s)
+
+
+def spin_fields(path: Path) -> list[str]:
+    """The spin fields the run at ``path`` stored: SPIN_FIELDS for a rotational-law run,
+    none for a seed-law run (the frames are the truth, not the config)."""
+    held = field_specs(path / "frames.h5")
+    return [name for name in SPIN_FIELDS if name in held]
 
 
 @dataclass(frozen=True, eq=False)
@@ -132,9 +144,11 @@ def velocity_window(cfg: Config, st: RunStatic) -> tuple[float, float, float, fl
     return (0.0, side, 0.0, side)
 
 
-def _velocity_map(pos, vel, st: RunStatic) -> tuple[tuple, tuple]:
-    """(X, Y, U, V) of the sample particles that started in the window, and the window
-    moved by their mean displacement (where that material is now)."""
+def _velocity_map(pos, vel, st: RunStatic, omega=None) -> tuple[tuple, tuple, tuple | None]:
+    """(X, Y, U, V) of the sample particles that started in the window, the window moved
+    by their mean displacement (where that material is now), and, given their angular
+    velocities ``omega`` (n,) rad/s, the spin map on the same cells (fields.cell_mean:
+    (mean ω (ny, nx), the cells' extent)); None without."""
     a = st.cfg.analysis
     x0, x1, y0, y1 = velocity_window(st.cfg, st)
     yy = np.mod(st.x0[:, 1] - y0, st.width_m) + y0
@@ -148,7 +162,10 @@ def _velocity_map(pos, vel, st: RunStatic) -> tuple[tuple, tuple]:
     quiver = fields.relative_velocity(
         pos[sel], vel[sel], now, a.velocity_cell_m, a.velocity_mean_cells, st.width_m
     )
-    return quiver, now
+    spin = None
+    if omega is not None:
+        spin = fields.cell_mean(pos[sel], omega[sel], now, a.velocity_cell_m, st.width_m)
+    return quiver, now, spin
 
 
 @dataclass
@@ -164,12 +181,15 @@ class MapFrame:
     keep: np.ndarray  # the 'fragments removed' view
     quiver: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
     quiver_window: tuple[float, float, float, float]  # where the window's material is now
+    #: rotational law: (cell-mean ω (ny, nx) rad/s on the quiver's cells, their extent (m));
+    #: None for a seed-law run
+    spin: tuple[np.ndarray, tuple[float, float, float, float]] | None = None
 
 
-def _map_frame(t, pos, vel, stress, damage, labels, sizes, st: RunStatic) -> MapFrame:
+def _map_frame(t, pos, vel, stress, damage, labels, sizes, st: RunStatic, omega=None) -> MapFrame:
     a = st.cfg.analysis
     f32 = np.float32
-    quiver, window = _velocity_map(pos, vel, st)
+    quiver, window, spin = _velocity_map(pos, vel, st, omega)
     return MapFrame(
         time_s=t,
         x=pos[:, 0].astype(f32),
@@ -180,11 +200,14 @@ def _map_frame(t, pos, vel, stress, damage, labels, sizes, st: RunStatic) -> Map
         keep=dmg.fragments_removed(labels, sizes, a.fragment_min_particles) & st.in_sample,
         quiver=quiver,
         quiver_window=window,
+        spin=spin,
     )
 
 
 def stream(path: Path, st: RunStatic, say, export) -> dict:
-    """One pass over the frames; returns the per-frame collections."""
+    """One pass over the frames; returns the per-frame collections. ``export(mf, pos, vel,
+    stress, st, spin)`` is called at each map frame, ``spin`` the frame's SPIN fields as
+    stored ({} for a seed-law run)."""
     a, l, W, L = st.cfg.analysis, st.spacing_m, st.width_m, st.length_m
     _, times = frame_times(path / "frames.h5")
     if a.end_time_s is not None:
@@ -204,6 +227,7 @@ def stream(path: Path, st: RunStatic, say, export) -> dict:
     out.update(sfs_edges=sfs_edges, sfs_damage=[])
     out["gauges"] = []
     out.update(collapse_history=[], maps=[], ratio0=None, times=times, x_bins=None)
+    spin_names = spin_fields(path)
     for k, (step, t, fr) in enumerate(iter_frames(path / "frames.h5", FRAME_FIELDS)):
         if k >= len(times):  # past analysis.end_time_s
             break
@@ -242,9 +266,13 @@ def stream(path: Path, st: RunStatic, say, export) -> dict:
         out["collapse_history"].append({"time_s": t, "n_collapsed": int(flags.sum())})
         out["gauges"] += _gauge_rows(t, gx, members, pos, stress, vel, prof)
         if k in maps_at:
-            mf = _map_frame(t, pos, vel, stress, damage, labels, sizes, st)
+            # read at the map frames only (a few of the run's frames)
+            spin = read_frame(path / "frames.h5", k, spin_names)[2] if spin_names else {}
+            omega = spin.get("angular_velocity_rad_s")
+            omega = None if omega is None else omega.astype(np.float64)
+            mf = _map_frame(t, pos, vel, stress, damage, labels, sizes, st, omega)
             out["maps"].append(mf)
-            export(mf, pos, vel, stress, st)
+            export(mf, pos, vel, stress, st, spin)
         out["final"] = (pos, damage, labels, sizes, centres, ratio, flags)
         say(
             f"frame {k + 1}/{len(times)}  t = {t * 1e9:7.1f} ns  broken bonds "

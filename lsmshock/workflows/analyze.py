@@ -31,6 +31,7 @@ from lsmshock.workflows.analysis_pass import (
     RunStatic,
     check_against_sample,
     load_static,
+    spin_fields,
     stream,
 )
 
@@ -273,7 +274,8 @@ def analyze_run(
         export = None
         if cfg.analysis.ovito:
             tmp = stack.enter_context(atomic_path(out / "frames.extxyz"))
-            writer = stack.enter_context(ExtXYZWriter(tmp, OVITO_PROPERTIES))
+            names = OVITO_PROPERTIES + spin_fields(path)  # + θ, ω of a rotational run
+            writer = stack.enter_context(ExtXYZWriter(tmp, names))
             export = _exporter(writer)
         result = analyze(path, cfg, say, export)
     _write_tables(result, out, cfg)
@@ -284,13 +286,16 @@ def analyze_run(
     return result.summary
 
 
+#: the export's particle columns; a rotational-law run adds its frames' SPIN fields
+#: ``rotation_rad`` (rad) and ``angular_velocity_rad_s`` (rad/s), as stored in frames.h5
 OVITO_PROPERTIES = ["region", "velocity", "stress", "damage", "tau_max", "grain", "fragment"]
 
 
 def _exporter(writer):
-    """Write a map frame to the extended-XYZ file (OVITO_PROPERTIES as particle columns)."""
+    """Write a map frame to the extended-XYZ file (OVITO_PROPERTIES, and the spin fields
+    of a rotational-law run, as particle columns)."""
 
-    def export(mf: MapFrame, pos, vel, stress, st: RunStatic) -> None:
+    def export(mf: MapFrame, pos, vel, stress, st: RunStatic, spin=None) -> None:
         grain = st.sample.grain_id
         writer.write_frame(
             mf.time_s,
@@ -303,6 +308,7 @@ def _exporter(writer):
                 "tau_max": mf.tau_max_pa,
                 "grain": np.zeros(len(pos), np.int32) if grain is None else grain,
                 "fragment": mf.labels,
+                **(spin or {}),
             },
             (float(pos[:, 0].min()), float(pos[:, 0].max()) + st.spacing_m, 0.0, st.width_m),
         )

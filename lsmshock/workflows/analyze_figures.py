@@ -130,14 +130,29 @@ def _tau_view(plots, m: MapFrame, st: RunStatic) -> Callable:
 
 
 def _velocity_view(plots, m: MapFrame, st: RunStatic) -> Callable:
+    """The relative-velocity arrows; for a rotational-law run over the spin map, the
+    particles' cell-mean ω (rad/s, red counter-clockwise, blue clockwise)."""
     X, Y, U, V = m.quiver
+    title = f"velocity minus local mean, t = {m.time_s * 1e9:.0f} ns"
+    if m.spin is None:
+        return lambda: plots.relative_velocity_figure(
+            X, Y, U, V, extent=m.quiver_window, title=title
+        )
+    from lsmshock.plots.maps import spin_limits
+
+    omega, cells = m.spin
     return lambda: plots.relative_velocity_figure(
         X,
         Y,
         U,
         V,
-        extent=m.quiver_window,
-        title=f"velocity minus local mean, t = {m.time_s * 1e9:.0f} ns",
+        omega,
+        m.quiver_window,
+        background_label="particle spin ω, cell mean (rad/s)",
+        background_cmap="RdBu_r",
+        background_extent=cells,
+        background_limits=spin_limits(omega),
+        title=f"{title}, over the particles' spin",
     )
 
 

@@ -1,18 +1,21 @@
 """A run under the rotational spring law end to end: θ and ω survive a checkpoint bit for
 bit, one and two threads agree, the frames carry the rotation, the series closes its
-energy ledger with the fracture energy, and ``analyze`` reads the run."""
+energy ledger with the fracture energy, and ``analyze`` reads the run: its OVITO export
+carries θ and ω as stored, and its relative-velocity maps are drawn over the spin."""
 
 from __future__ import annotations
 
 import csv
 
 import numba
+import numpy as np
 import pytest
 from test_run import SHORT, run_in
 from typer.testing import CliRunner
 
 from lsmshock.cli import app
-from lsmshock.io.frames_h5 import read_frame
+from lsmshock.io.extxyz import read_extxyz
+from lsmshock.io.frames_h5 import frame_times, read_frame
 
 ROTATIONAL = [*SHORT, "model.law=rotational"]
 
@@ -55,8 +58,27 @@ def test_frames_and_series_carry_the_rotation_and_the_fracture_energy(rotational
     assert abs(last["unaccounted_energy_j"]) < 1e-2 * put_in
 
 
-def test_analyze_reads_a_rotational_run(rotational_run):
+def test_analyze_exports_the_rotation_and_draws_the_spin(rotational_run):
+    """``analyze`` of the rotational run: the OVITO export (analysis/frames.extxyz) has a
+    ``rotation_rad`` and an ``angular_velocity_rad_s`` column at each map frame, equal to
+    frames.h5's float32 values to the export's 8 significant digits; the relative-velocity
+    figure of each map frame is drawn (over the cell-mean ω)."""
     out, _ = rotational_run
-    r = CliRunner().invoke(app, ["analyze", str(out), "--no-figures"])
+    r = CliRunner().invoke(app, ["analyze", str(out), "--no-movie"])
     assert r.exit_code == 0, r.output
     assert (out / "analysis" / "summary.json").is_file()
+    assert "not drawn" not in r.output, r.output  # every figure drew
+    exported = read_extxyz(out / "analysis" / "frames.extxyz")
+    _, times = frame_times(out / "frames.h5")
+    assert exported
+    for frame in exported:
+        names = [name for name, _, _ in frame["info"]["Properties"]]
+        assert names[-2:] == ["rotation_rad", "angular_velocity_rad_s"]
+        k = int(np.argmin(np.abs(times - frame["info"]["Time"])))
+        _, _, stored = read_frame(out / "frames.h5", k)
+        for name in ("rotation_rad", "angular_velocity_rad_s"):
+            want = stored[name].astype(np.float64)
+            np.testing.assert_allclose(frame["arrays"][name], want, rtol=1e-7, atol=0)  # %.8g
+        assert np.abs(frame["arrays"]["angular_velocity_rad_s"]).max() > 0 or k == 0
+    maps = sorted((out / "figures").glob("relative_velocity_*ns.png"))
+    assert len(maps) == len(exported)

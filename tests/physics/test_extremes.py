@@ -346,8 +346,9 @@ PASS_THROUGH = pytest.mark.xfail(
     strict=True,
     reason="particles pass through each other where a void collapses at 3000 m/s: neither "
     "the bond law (linear in the displacement, docs/model.md §3a) nor the contact f = kn (l - r) "
-    "(at most kn l, at r = 0) has a hard core; measured d_min = 0.116 l (fracturing) and "
-    "0.0125 l (elastic) with one lattice-neighbour pair inverted (r . n_k < 0); in a "
+    "(at most kn l, at r = 0) has a hard core; measured d_min = 0.126 l (fracturing) and "
+    "0.0110 l (elastic) under the seed law (0.225 l and 0.0134 l under the rotational "
+    "law), with lattice-neighbour pairs inverted (r . n_k < 0); in a "
     "9.3 % porous strip a sample particle comes to 0.026 l of a piston particle",
 )
 
@@ -362,15 +363,22 @@ def inverted_neighbour_pairs(sim: Simulation) -> int:
     return int(np.sum(np.einsum("pa,pa->p", r, net.directions[k]) < 0)) // 2
 
 
+#: Unlike the xfails of SEED_XFAIL_ROTATIONAL_PASSES (below), PASS_THROUGH stays an xfail
+#: for both laws: the rotational law removes the seed law's broken-element forces, not the
+#: cause of this one. Neither law has a hard core: its bonds are springs in δn (finite
+#: force at r = 0) and the contact is the same f = kn (l − r) for both (docs/model.md §5b).
+#: Measured at 3000 m/s under the rotational law: d_min 0.0134 l with 3 pairs inverted
+#: (elastic), 0.225 l with 10 (fracturing); at 1000 m/s 0.650 l and 0.732 l.
+@pytest.mark.parametrize("law", ["seed", "rotational"])
 @pytest.mark.parametrize(
     "bonds", [pytest.param(UNBREAKABLE, id="elastic"), pytest.param((), id="fracturing")]
 )
 @pytest.mark.parametrize("v", [1000.0, pytest.param(3000.0, marks=PASS_THROUGH)])
-def test_particles_do_not_pass_through_at_a_collapsing_void(v, bonds):
+def test_particles_do_not_pass_through_at_a_collapsing_void(v, bonds, law):
     """Physics: where a void collapses its rim particles meet the far rim at up to ~2 v;
     they must still not pass through each other: d_min > 0.3 l and no lattice-neighbour
     pair inverted. Measured at 1000 m/s: 0.516 l (elastic), 0.637 l (fracturing)."""
-    sim = scene(*VOID_SCENE, f"loading.velocity_m_s={v}", *bonds)
+    sim = scene(*VOID_SCENE, f"loading.velocity_m_s={v}", *bonds, f"model.law={law}")
     least, inverted = min_pair_distance(sim), 0
     while sim.step < crossing_steps(sim):
         sim.advance(1)

@@ -4,6 +4,7 @@ momentum, angular momentum and energy through fracture; the stability bound."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -12,10 +13,12 @@ from test_physics import V_P, column_profile, front_speed, piston_sim
 
 from lsmshock import observables as obs
 from lsmshock.config import load_config
+from lsmshock.kernels import rotational as kr
 from lsmshock.loading import wave_speeds
 from lsmshock.sample import build_sample
 from lsmshock.scenes import free_disc
 from lsmshock.solver import Simulation
+from lsmshock.state import State
 from lsmshock.statics import max_frequency, uniaxial_tension
 
 ROT = "model.law=rotational"
@@ -140,18 +143,100 @@ def test_a_shattering_free_disc_conserves_momentum_and_angular_momentum(friction
     assert np.abs(sim.state.theta).max() > 0.1  # the fragments do turn
 
 
-def test_the_energy_error_is_second_order_in_the_step():
-    """The same shattering disc over the same time at Δt and Δt / 2: the energy ledger
-    (kinetic with spin + elastic + contact + fracture) closes, and its error falls by
-    about 4 (between 2.5 and 6) when the step halves."""
-    errors = []
-    for factor, steps in ((1.0, 2000), (0.5, 4000)):
-        sim = shattering_disc(factor)
+@pytest.mark.parametrize(
+    "friction", [["contact.friction=0"], ["contact.friction=0.3"]],
+    ids=["no friction", "capped friction"],
+)  # fmt: skip
+def test_the_energy_error_is_second_order_in_the_step(friction, capsys):
+    """The same shattering disc over the same 2000 Δt at Δt, Δt / 2 and Δt / 4 (Δt the
+    config's, 0.2 x the bound): the energy ledger (kinetic with spin + elastic + contact +
+    fracture + friction) closes, and its error falls by 4 when the step halves, at both
+    pairs: 3 < ratio < 5.5.
+
+    The error measured is the largest |E(t) − E(0)| / E(0) over the run, read at the same
+    100 times at each step. Velocity Verlet conserves a shadow energy within O(Δt²) of E,
+    so |E(t) − E(0)| is Δt² times a function of the state; its largest value is set where
+    the disc shatters (the first 20 Δt, the same with and without friction) and falls by
+    3.97, 3.97 at both pairs (3.99, 4.02 on to Δt / 16). The error at the last time is
+    not a fair measure: it is the same Δt² factor read at a state that differs with the
+    step (which bonds break at which step, a chaotic sequence), so its ratio scatters,
+    2.82, 4.17, 6.63, 4.92 from Δt to Δt / 16 without friction, 6.07, 8.18 with (printed).
+    Past the shatter (t >= 100 Δt) the largest error falls by 4.07, 4.00 (no friction) and
+    4.05, 4.17 (capped friction), which is asserted too, so the contacts' and the friction's
+    part of the ledger is held to second order as well. The band 3-5.5 is about Verlet's
+    4: a first-order error (2) or a third-order one (8) falls outside it, the measured
+    factors (3.97-4.17) well inside; the last-time ratios would fail it."""
+    every, samples = 20, 100
+    peak, late, last = [], [], []
+    for halvings in range(3):
+        n = 2**halvings
+        sim = shattering_disc(1.0 / n, *friction)
         e0 = ledger(sim)["E"]
-        sim.advance(steps)
-        errors.append(abs(ledger(sim)["E"] - e0) / e0)
-    assert errors[0] < 1e-2
-    assert 2.5 < errors[0] / errors[1] < 6.0, errors
+        errors = []
+        for _ in range(samples):
+            sim.advance(every * n)
+            errors.append(abs(ledger(sim)["E"] - e0) / e0)
+        peak.append(max(errors))
+        late.append(max(errors[5:]))  # t >= 100 Δt: after the shatter
+        last.append(errors[-1])
+    factors = {
+        name: [e[k] / e[k + 1] for k in range(2)]
+        for name, e in (("largest", peak), ("after the shatter", late), ("last", last))
+    }
+    with capsys.disabled():
+        print(f"\n  largest energy error at Δt, Δt/2, Δt/4: {[f'{e:.3g}' for e in peak]}")
+        for name, f in factors.items():
+            print(f"  factor when Δt halves ({name}): {[f'{x:.2f}' for x in f]}")
+    assert peak[0] < 1e-3  # measured 8.8e-5
+    for name in ("largest", "after the shatter"):
+        assert all(3.0 < f < 5.5 for f in factors[name]), (name, factors[name])
+
+
+def test_a_compressed_bond_hands_its_compression_to_the_contact(capsys):
+    """Contact at a break (docs/model.md §4e, §5b): one bond of a disc at rest, compressed
+    by 2 % of l and sheared by turning one end 0.02 rad, is the only one that can break
+    (U_s 1e-13 J, the others 1 J). One step breaks it; the contact of the broken pair
+    takes its compression over, ½ kn (l − r)² to round-off (the contact's zero force at
+    r = l), and the ledger (kinetic + elastic + contact + fracture) is the same before and
+    after but for the step's integration error: measured 5.3e-3 and 1.7e-4 of ½ kn δn² at
+    Δt and Δt / 4, against 2.8e-3 and 1.1e-5 with the bond held, so the break's own share,
+    2.5e-3 and 1.5e-4, falls as Δt² (the booking of §4e). Without the handover the ledger
+    would jump by the whole ½ kn δn²."""
+    cfg = load_config(
+        None,
+        ["lattice.length_m=16e-6", "lattice.width_m=14e-6", "grains.enabled=false",
+         "voids.porosity=0", "loading.kind=flyer", ROT, "contact.friction=0"],
+    )  # fmt: skip
+    disc = free_disc(build_sample(cfg)[0], 5e-6)
+    x = disc.position_m
+    i = int(np.argmin(np.hypot(*(x - x.mean(axis=0)).T)))
+    b = int(np.flatnonzero(disc.bonds[:, 0] == i)[0])
+    j = int(disc.bonds[b, 1])
+    threshold = np.where(np.arange(len(disc.bonds)) == b, 1e-13, 1.0)
+    disc = dataclasses.replace(disc, bond_threshold_j=threshold)
+    dt = Simulation(disc, cfg).dt_s
+    for factor, at_most in ((1.0, 1e-2), (0.25, 1e-3)):
+        sim = Simulation(disc, cfg, dt_s=factor * dt)
+        net, st = sim.net, sim.state
+        l = net.spacing_m
+        st.u[j] = -0.02 * (x[j] - x[i]) / np.hypot(*(x[j] - x[i])) * l
+        st.theta[i] = 0.02
+        # the forces of that state (the bond holds in this pass): Verlet's first half kick
+        p = State.at_rest(net, st.u, st.intact, st.theta).particles
+        no_break = net.record._replace(thr2=np.full((1, 1), np.inf), uniform_thr=True)
+        kr.rotational_forces(p, no_break, net.spring_law, 0.0)
+        st.f[:], st.moment[:] = p.f, p.moment
+        before = ledger(sim)
+        sim.advance(1)
+        after = ledger(sim)
+        assert (before["broken"], after["broken"]) == (0, 1)
+        r = np.hypot(*(sim.positions()[j] - sim.positions()[i]))
+        compression = 0.5 * net.rot_kn * (l - r) ** 2
+        assert st.slot_energy.sum() == pytest.approx(compression, rel=1e-9)
+        jump = (after["E"] - before["E"]) / compression
+        with capsys.disabled():
+            print(f"\n  Δt x {factor}: ledger change {jump:.2e} of ½ kn δn²")
+        assert abs(jump) < at_most
 
 
 def spinning_disc(law: str, omega: float, turn_rad: float) -> tuple[float, float, int]:

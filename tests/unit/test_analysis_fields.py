@@ -15,7 +15,12 @@ from lsmshock.analysis.compare import (
     comparison_table,
     flatten,
 )
-from lsmshock.analysis.fields import field_map, max_shear_stress, relative_velocity
+from lsmshock.analysis.fields import (
+    cell_mean,
+    field_map,
+    max_shear_stress,
+    relative_velocity,
+)
 from lsmshock.analysis.gauges import (
     GAUGE_COLUMNS,
     gauge_members,
@@ -121,6 +126,31 @@ def test_relative_velocity_shows_a_rotating_patch_with_its_circulation():
     np.testing.assert_allclose([U[15, 17], V[15, 17]], [0.0, omega * 2 * cell], atol=1e-6)
     # far from the patch (its block does not reach the patch) the translation is removed
     np.testing.assert_allclose([U[2, 2], V[2, 2]], [0.0, 0.0], atol=1e-9)
+
+
+def test_cell_mean_averages_the_spin_on_the_velocity_maps_cells():
+    """The spin map (rotational law): ω averaged per cell of the relative-velocity grid,
+    NaN in empty cells, y folded into the period, and the cells' extent returned (here
+    past the window's x1: 2.5 cells of 1 µm cover it with 3)."""
+    um = 1e-6
+    pos = np.array([[0.5, 0.5], [0.2, 0.7], [1.5, 0.5], [2.2, 1.9], [0.4, 11.6]]) * um
+    omega = np.array([1.0, 3.0, -4.0, 7.0, 5.0])  # rad/s
+    # the last particle sits at y = 11.6 µm = 1.6 µm + one period of 10 µm: cell (1, 0)
+    mean, extent = cell_mean(pos, omega, (0, 2.5 * um, 0, 2 * um), um, 10 * um)
+    want = [[2.0, -4.0, np.nan], [5.0, np.nan, 7.0]]  # row = y cell, column = x cell
+    np.testing.assert_array_equal(mean, want)
+    np.testing.assert_allclose(extent, (0, 3 * um, 0, 2 * um), rtol=0, atol=1e-18)
+    # the same cells as the arrows: X, Y of relative_velocity have its shape
+    X, _, _, _ = relative_velocity(
+        pos, np.zeros_like(pos), (0, 2.5 * um, 0, 2 * um), um, 1, 10 * um
+    )
+    assert X.shape == mean.shape
+    # a window over the whole width resizes the y cells to tile the period: 10 / 3 µm
+    full, extent = cell_mean(pos, omega, (0, 2.5 * um, 0, 10 * um), 3 * um, 10 * um)
+    assert full.shape == (3, 1) and extent[3] == pytest.approx(10 * um)
+    np.testing.assert_allclose(full[:, 0], [(1 + 3 - 4 + 7 + 5) / 5, np.nan, np.nan])
+    with pytest.raises(ValueError, match="values"):
+        cell_mean(pos, omega[:-1], (0, 2.5 * um, 0, 2 * um), um, 10 * um)
 
 
 def test_field_map_folds_y_and_averages():

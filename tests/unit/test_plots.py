@@ -291,6 +291,31 @@ def test_fragments_removed_and_relative_velocity():
     assert "no relative velocity to show" in notes(fig)
 
 
+def test_relative_velocity_over_the_spin_map():
+    """A rotational-law run's map: the arrows over the cell-mean ω, on a diverging colour
+    bar in rad/s symmetric about 0, the image on the cells' own extent."""
+    from lsmshock.plots.maps import spin_limits
+
+    X, Y = np.meshgrid(np.linspace(0.5e-6, 9.5e-6, 10), np.linspace(0.5e-6, 9.5e-6, 10))
+    U, V = -(Y - 5e-6) * 1e7, (X - 5e-6) * 1e7
+    omega = np.full(X.shape, 2e7)
+    omega[0, 0], omega[9, 9] = np.nan, -3e7  # an empty cell; one turning the other way
+    assert spin_limits(omega) == (-3e7, 3e7)
+    assert spin_limits(np.full(3, np.nan)) == (-1.0, 1.0)
+    fig = plots.relative_velocity_figure(
+        X, Y, U, V, omega, (0, 9e-6, 0, 9e-6),
+        background_label="particle spin ω, cell mean (rad/s)", background_cmap="RdBu_r",
+        background_extent=(0, 10e-6, 0, 10e-6), background_limits=spin_limits(omega),
+    )  # fmt: skip
+    ax, bar = fig.axes
+    (im,) = ax.get_images()
+    assert im.get_clim() == (-3e7, 3e7) and im.get_cmap().name.startswith("RdBu_r")
+    assert im.get_extent() == pytest.approx([0, 10, 0, 10])  # µm: the cells, not the axes
+    assert ax.get_xlim() == pytest.approx((0, 9))
+    assert "rad/s" in bar.get_ylabel()
+    assert np.ma.is_masked(im.get_array()[0, 0])  # the empty cell is white
+
+
 def test_comparison_lines_per_group():
     table = pd.DataFrame(
         {
