@@ -89,8 +89,16 @@ def test_voids_collapse_from_the_face(analysed):
     collapsed = voids[voids.collapsed]
     assert len(collapsed) >= 1
     intact = voids[~voids.collapsed]
-    if len(intact):
-        assert collapsed.x_m.mean() < intact.x_m.mean()
+    print(
+        "\n  pzt_mini at 40 ns: "
+        + ", ".join(f"x {x * 1e6:.0f} um {r:.2f}" for x, r in zip(voids.x_m, final, strict=True))
+    )
+    # the comparison needs voids of both kinds: measured 5 of 6 collapsed, the one at
+    # 57 um intact (the module docstring); a scene (or a change) that collapses every
+    # void, or none, tells nothing of where collapse starts, and fails here instead of
+    # passing with the comparison skipped
+    assert len(intact) >= 1, "every void collapsed: nothing to compare the collapsed with"
+    assert collapsed.x_m.mean() < intact.x_m.mean()
 
 
 def test_the_shielded_length_and_the_sfs_front(analysed):

@@ -156,7 +156,21 @@ def test_analysis_directory_contract(flyer_runs):
     for v in on_grid:
         assert v is None or v == round(v, 8)
     voids = pd.read_csv(a / "voids.csv")
-    assert len(voids) == summary["n_voids"] and voids.collapsed.sum() == summary["n_collapsed"]
+    assert len(voids) == summary["n_voids"]
+    # the collapse counts recomputed here by the rule (a void is collapsed when it keeps
+    # less than analysis.collapse_threshold of its initial free area) from the voids'
+    # ratios, not from the flag written beside them (summary.json and voids.csv's flag
+    # come from one array), and binned here by initial centre into collapse.csv's segments
+    threshold = load_config(a / "config.toml").analysis.collapse_threshold
+    by_rule = (voids.free_area_ratio_final < threshold * voids.free_area_ratio_initial).to_numpy()
+    assert int(by_rule.sum()) == summary["n_collapsed"]
+    seg = pd.read_csv(a / "collapse.csv")
+    x = voids.x_m.to_numpy()
+    last = seg.segment_end_m.iloc[-1]
+    columns = ["segment_start_m", "segment_end_m", "n_voids", "n_collapsed"]
+    for start, end, n, nc in seg[columns].to_numpy():
+        inside = (x >= start) & ((x < end) | ((end == last) & (x == last)))
+        assert (n, nc) == (inside.sum(), (inside & by_rule).sum()), (start, end)
     cracks = pd.read_csv(a / "cracks.csv")
     assert (cracks.transgranular + cracks.intergranular == cracks.broken_bonds).all()
     run_series = pd.read_csv(runs[1] / "series.csv")

@@ -40,7 +40,8 @@ runner = CliRunner()
 @pytest.fixture(autouse=True, scope="module")
 def one_thread():
     """~2 000 particles step faster on one thread than on two (tests/cli/test_run.py shows
-    the count does not change the result; test_one_and_two_threads_agree checks it here)."""
+    the count does not change the result; test_one_and_two_threads_agree_bitwise checks it
+    here)."""
     before = numba.get_num_threads()
     yield
     numba.set_num_threads(before)
@@ -78,44 +79,19 @@ def checkpoint_arrays(out: Path) -> dict:
         return {k: z[k].copy() for k in z.files if k != "meta_wall_s"}
 
 
-#: the friction ledger: kernels/contact.py::slot_contacts sums the friction power of the
-#: broken bonds per fixed block of particles, in an order that does not follow the thread
-#: count (a parallel reduction's would); the columns that carry it
-FRICTION_COLUMNS = ("dissipated_energy_j", "unaccounted_energy_j")
-
-
-def assert_same_run(out: Path, ref_out: Path, ref_info: dict, friction_rel: float = 0.0) -> None:
+def assert_same_run(out: Path, ref_out: Path, ref_info: dict) -> None:
     """``out`` holds the run of ``ref_out`` bit for bit: the final state and every array
-    of the checkpoint (ledger, bonds, pair list), every series.csv row, every frame.
-    With ``friction_rel`` the friction ledger (accumulator, FRICTION_COLUMNS) may differ
-    by that much of the energy put in, and only it."""
+    of the checkpoint (ledger, bonds, pair list), every series.csv row, every frame."""
     info = json.loads((out / "run.json").read_text())
     assert info["status"] == "completed" and info["step"] == ref_info["step"]
     assert info["state_sha256"] == ref_info["state_sha256"]
     got, want = checkpoint_arrays(out), checkpoint_arrays(ref_out)
     assert sorted(got) == sorted(want)
     for k in want:
-        if k == "acc" and friction_rel:
-            continue
         assert np.array_equal(got[k], want[k]), k
-    put_in = float(want["acc"]["work_j"][0])
     for name in want["acc"].dtype.names:
-        a, b = got["acc"][name][0], want["acc"][name][0]
-        if name == "friction_j" and friction_rel:
-            assert abs(a - b) <= friction_rel * put_in, name
-        else:
-            assert a == b, name
-    if friction_rel:
-        rows, ref_rows = rows_of(out), rows_of(ref_out)
-        assert len(rows) == len(ref_rows)
-        for r, q in zip(rows, ref_rows, strict=True):
-            for k in q:
-                if k in FRICTION_COLUMNS:
-                    assert abs(r[k] - q[k]) <= friction_rel * put_in, (r["step"], k)
-                else:
-                    assert r[k] == q[k] or (np.isnan(r[k]) and np.isnan(q[k])), (r["step"], k)
-    else:
-        assert (out / "series.csv").read_text() == (ref_out / "series.csv").read_text()
+        assert got["acc"][name][0] == want["acc"][name][0], name
+    assert (out / "series.csv").read_text() == (ref_out / "series.csv").read_text()
     n = frame_count(ref_out / "frames.h5")
     assert frame_count(out / "frames.h5") == n
     for k in range(n):
@@ -213,20 +189,20 @@ def test_sigint_around_the_release_resumes_bitwise(tmp_path, reference, where):
 
 @pytest.fixture(scope="module")
 def two_threads(tmp_path_factory):
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip(
+            f"Numba has {numba.config.NUMBA_NUM_THREADS} thread (NUMBA_NUM_THREADS): "
+            "a 2-thread run cannot be started"
+        )
     out = tmp_path_factory.mktemp("two") / "run"
     assert run_mini(out, threads=2).summary["threads"] == 2
     return out
 
 
 def test_one_and_two_threads_agree_bitwise(two_threads, reference):
-    """Two threads step the same run as one: the state, the bonds, the pair list, every
-    frame and every series.csv column bit for bit, but for the friction ledger, which
-    agrees to rounding (measured 1.2e-16 of the input at most; the next test)."""
-    ref_out, _, ref_info = reference
-    assert_same_run(two_threads, ref_out, ref_info, friction_rel=1e-13)
-
-
-def test_one_and_two_threads_agree_bitwise_in_the_ledger_too(two_threads, reference):
+    """Two threads step the same run as one, bit for bit: the state, the bonds, the pair
+    list, the whole ledger (kernels/contact.py sums the friction power over fixed blocks
+    in a fixed order, whatever the thread count), every frame and every series.csv column."""
     ref_out, _, ref_info = reference
     assert_same_run(two_threads, ref_out, ref_info)
 
@@ -262,35 +238,72 @@ def test_sigint_through_the_cli_then_resume(tmp_path, reference, monkeypatch, wh
     assert_same_run(out, ref_out, ref_info)
 
 
-def test_the_energy_ledger_closes_on_the_last_row(reference):
-    """One energy-balance row, the last: unaccounted = work + initial kinetic − kinetic −
-    elastic − dissipated − fracture (the column is that sum), and it is small: the
-    piston's kinetic energy joined the work at the release (½ M v_p² is 4 % of the
-    input here, so a release that dropped it fails). Measured -8.8e-3 of the input at
-    the end (-1.5e-2 at worst, at 22.7 ns): at dt 0.9 x the bound mostly integration
-    error (the rotational law's -9.1e-3 at 0.9 x falls to -1.9e-3 at 0.45 x and -5e-4 at
-    0.2 x);
-    the seed law adds its energy created at surface breaks (-8e-3 at worst at 0.2 x,
-    tests/physics/test_tripwires.py). Asserted: within 1e-2 of the input at the end."""
-    out, _, info = reference
-    last = rows_of(out)[-1]
-    put_in = last["work_done_j"] + last["initial_kinetic_energy_j"]
-    held = sum(
-        last[k]
-        for k in (
-            "kinetic_energy_j",
-            "elastic_energy_j",
-            "dissipated_energy_j",
-            "fracture_energy_j",
-        )
-    )
-    assert last["unaccounted_energy_j"] == pytest.approx(put_in - held, abs=1e-12 * put_in)
-    assert abs(last["unaccounted_energy_j"]) < 1e-2 * put_in
+#: unaccounted energy / input on every series.csv row of the mini scene (dt 0.9 x the
+#: bound, as shipped), the input being the run's (the last row's work + initial kinetic
+#: energy): (lowest, highest) allowed, about 10 % beyond the measured extremes
+#: (2026-12-24, one thread; see the test's docstring)
+ENERGY_ROWS = {
+    "seed": (-6.2e-3, 4.2e-2),  # measured -5.61e-3 (22.7 ns) .. +3.846e-2 (5.1 ns)
+    "rotational": (-8.2e-4, 1.7e-3),  # measured -7.40e-4 (0.5 ns) .. +1.514e-3 (23.4 ns)
+}
+
+
+@pytest.fixture(scope="module")
+def rotational(tmp_path_factory):
+    """The mini scene under the rotational law (model.law = "rotational"), otherwise as
+    shipped."""
+    out = tmp_path_factory.mktemp("mini_rot") / "run"
+    result = run_mini(out, sets=['model.law="rotational"'])
+    assert result.status == "completed"
+    return out
+
+
+@pytest.mark.parametrize("law", list(ENERGY_ROWS))
+def test_the_energy_ledger_closes_on_every_row(request, law):
+    """The energy balance on every series.csv row, through the release: the unaccounted
+    column is work + initial kinetic − kinetic − elastic − dissipated − fracture, and it
+    stays within ENERGY_ROWS of the run's input. The piston's kinetic energy joins the
+    work at the release: ½ M v_p² is 4 % of the input here, asserted above 3 %, so a
+    release that dropped it (or booked it twice) moves every later row by that much and
+    fails both laws.
+
+    Measured 2026-12-24 (unaccounted / input; min .. max over the 53 rows, the end row):
+
+    - seed law, dt 0.9 x: -5.61e-3 .. +3.846e-2 (at 5.1 ns, just after the release),
+      +1.16e-3 at the end. This is the seed law's energy defect at surface breaks
+      (docs/model.md §3a; tests/physics/test_tripwires.py), not integration error: the
+      rotational law on the same scene is 25x smaller, and at dt 0.45 x the seed law's
+      rows still span -2.51e-2 (the end) .. +3.05e-2, the fracture history having
+      changed. Its end row alone is scatter, so every row is bounded, by the extremes.
+    - rotational law, dt 0.9 x: -7.40e-4 .. +1.514e-3 (+1.48e-3 at the end); at dt 0.45 x
+      -1.8e-4 .. +3.5e-4, at 0.2 x -3.4e-5 .. +6.8e-5: second-order integration error.
+    """
+    if law == "seed":
+        out = request.getfixturevalue("reference")[0]
+    else:
+        out = request.getfixturevalue("rotational")
+    rows = rows_of(out)
+    put_in = rows[-1]["work_done_j"] + rows[-1]["initial_kinetic_energy_j"]
+    assert rows[-1]["broken_bonds"] > 1000 and rows[-1]["broken_gb_bonds"] > 0
+    held = ("kinetic_energy_j", "elastic_energy_j", "dissipated_energy_j", "fracture_energy_j")
+    for r in rows:
+        gap = r["work_done_j"] + r["initial_kinetic_energy_j"] - sum(r[k] for k in held)
+        assert r["unaccounted_energy_j"] == pytest.approx(gap, abs=1e-12 * put_in), r["step"]
+    u = np.array([r["unaccounted_energy_j"] for r in rows]) / put_in
+    t = np.array([r["time_s"] for r in rows]) * 1e9
     sample = read_sample(out / "sample.h5")
     m = load_config(MINI).material.density_kg_m3 * sample.spacing_m**2 * np.sqrt(3) / 2
     m *= sample.thickness_m
     piston_ke = 0.5 * m * np.sum(sample.region == REGION_PISTON) * 150.0**2
+    print(
+        f"\n  pzt_mini, {law}: unaccounted / input {u.min():+.4g} (at {t[u.argmin()]:.2f} ns)"
+        f" .. {u.max():+.4g} (at {t[u.argmax()]:.2f} ns), end {u[-1]:+.4g};"
+        f" piston 1/2 M v^2 / input {piston_ke / put_in:.3g}"
+    )
     assert 0.03 * put_in < piston_ke  # the bug above would show
+    low, high = ENERGY_ROWS[law]
+    k = int(np.argmax((u < low) | (u > high)))
+    assert np.all((low < u) & (u < high)), f"unaccounted / input = {u[k]:.4g} at {t[k]:.2f} ns"
 
 
 #: Relative tolerances of the golden, as in test_run.py: five runs of the mini scene that

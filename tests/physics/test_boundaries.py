@@ -35,6 +35,9 @@ STRIP = [
     "loading.pulse_duration_s=5e-9",
 ]
 PULSES = {"longitudinal": ("x", 50.0), "transverse": ("y", 20.0)}
+#: |unaccounted / input| at the end of the production strip: measured -4.63e-6
+#: (2026-12-24, the test's docstring)
+PRODUCTION_END_ERROR = 5e-6
 
 
 @pytest.fixture(autouse=True, scope="module")
@@ -116,7 +119,9 @@ def test_the_production_setting_on_a_dense_strip(tmp_path):
     input; -8.3e-4, -2.6e-4 and -3.5e-6 at dt 0.45 x; at the end -6.5e-4 while the
     ledger booked the dashpot and friction at the half step, and -9.8e-4 at the full step
     with the whole last step counted: both first-order errors, before 2026-12-24;
-    asserted below 1e-4 at the end; the
+    asserted below PRODUCTION_END_ERROR = 5e-6 at the end, 8 % above the -4.63e-6
+    measured 2026-12-24 on one thread: a tripwire on this run's end row, which falls
+    where the ringing residual is small (-3.0e-5 at 37 ns, -9.6e-6 at 34 ns); the
     row at 23 ns, right after a pair-list rebuild, read +2.8e-3 until elastic_energy
     recomputed the pair contacts' energy: the test after this one)."""
     cfg = load_config(
@@ -145,7 +150,9 @@ def test_the_production_setting_on_a_dense_strip(tmp_path):
     last = rows[-1]
     assert last["broken_bonds"] == 0
     assert last["dissipated_energy_j"] > 0.2 * last["work_done_j"]  # the dashpot took it
-    assert abs(last["unaccounted_energy_j"]) < 1e-4 * last["work_done_j"]
+    error = last["unaccounted_energy_j"] / last["work_done_j"]
+    print(f"\n  production strip: unaccounted / input at the end = {error:+.4g}")
+    assert abs(error) < PRODUCTION_END_ERROR, f"unaccounted / input = {error:.4g}"
 
 
 def production_strip() -> Simulation:

@@ -1,4 +1,10 @@
-"""Extended XYZ export (lsmshock.io.extxyz): round trip, and the header OVITO expects."""
+"""Extended XYZ export (lsmshock.io.extxyz): round trip, and the header OVITO expects.
+
+No ASE test: ``ase.io.read`` refuses the species the CLI writes (Sample, Piston, Flyer,
+Trap; KeyError 'Sample' with ase 3.30.0, as io/extxyz.py says), and a file written with
+chemical symbols instead is not what a user gets. The file ``analyze`` writes is read
+by an independent parser in tests/cli/test_analysis_mini.py.
+"""
 
 from __future__ import annotations
 
@@ -88,16 +94,3 @@ def test_frames_must_carry_the_declared_properties(tmp_path):
             w.write_frame(0.0, pos, {**props, "damage": props["damage"][:-1]}, BOX)
     with pytest.raises(ValueError, match="not allowed"):
         ExtXYZWriter(tmp_path / "bad2.xyz", ["pos"])
-
-
-def test_ase_reads_the_file(tmp_path):
-    ase_io = pytest.importorskip("ase.io")
-    path = tmp_path / "ase.xyz"
-    pos, props = _frame(5)
-    # ASE needs chemical symbols as species
-    _write(path, [(0.0, pos, props), (1e-9, pos, props)], region_names=("Si", "Fe", "Al", "Cu"))
-    atoms = ase_io.read(path, index=":")
-    assert len(atoms) == 2
-    np.testing.assert_allclose(atoms[1].positions[:, :2], pos * 1e6, rtol=1e-6)
-    np.testing.assert_allclose(atoms[1].cell.lengths(), [180.0, 96.0, 1.0])
-    assert list(atoms[1].pbc) == [False, True, False]
