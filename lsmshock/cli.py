@@ -44,7 +44,8 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 config_app = typer.Typer(
-    help="Inspect the config schema and resolved configs.",
+    help="Inspect the config schema and resolved configs. Read next: "
+    "docs/config-reference.md, docs/user-guide.md.",
     no_args_is_help=True,
     rich_markup_mode=None,
 )

@@ -199,11 +199,13 @@ def _budget(executor: Executor, jobs: int | None, threads: int | None, force: bo
     cpus = available_cpus()
     if executor is Executor.slurm:
         return threads or 1, 1
+    if remote:  # the workers' machines, not this one, bound the threads of each point
+        return threads or 1, jobs or 1
     if (msg := threads_error(threads)) is not None:
         raise ValueError(msg)
     threads = threads or (max(1, cpus // jobs) if jobs else 1)
     jobs = jobs or max(1, cpus // threads)
-    if jobs * threads > cpus and not force and not remote:
+    if jobs * threads > cpus and not force:
         msg = f"--jobs {jobs} x --threads {threads} = {jobs * threads} threads on {cpus} CPU(s)"
         raise ValueError(f"{msg} here; pass --force to run them anyway")
     return threads, jobs
@@ -223,6 +225,8 @@ def sweep_point_cmd(
     array task's body): skip it when completed, resume it when interrupted.
 
     Example: lsmshock sweep-point runs/small-sweep --index 3 --threads 2
+
+    Read next: docs/sweeps.md, "Executors" (the Slurm array runs this).
     """
     import signal
 
@@ -258,6 +262,8 @@ def sweep_analyze_cmd(
     DIR/comparison/: comparison.csv, aggregate.csv over the seed axis, figures.
 
     Example: lsmshock sweep-analyze runs/small-sweep
+
+    Read next: docs/sweeps.md (comparison.csv, aggregate.csv, the figures).
     """
     if not (sweep_dir / "sweep.json").is_file():
         raise _bad(f"error: {sweep_dir}: not a sweep directory (no sweep.json)")

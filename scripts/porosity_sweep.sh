@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The source's porosity series (Yu & He 2017, Fig. 12; docs/model.md §9) through `lsmshock
 # sweep` (docs/sweeps.md): one run per porosity (x seed) of configs/pzt_9p3.toml, in
-# parallel within the CPUs, then the comparison in $OUT/comparison. Running it again
+# parallel within the CPUs, then the comparison in $OUT/comparison ($OUT: runs/porosity-sweep;
+# configs/sweeps/porosity.toml writes runs/sweep, another sweep). Running it again
 # skips completed runs and resumes interrupted ones; a failed run does not stop the others.
 #
 #   scripts/porosity_sweep.sh                                  # full width, 4 runs
@@ -16,5 +17,5 @@ POROSITIES=${POROSITIES:-"0.005 0.05 0.093 0.12"}
 args=(--grid "voids.porosity=${POROSITIES// /,}" --set "voids.tolerance=${TOLERANCE:-0.004}")
 if [ -n "${SEEDS:-}" ]; then args+=(--grid "seed=${SEEDS// /,}"); fi
 # shellcheck disable=SC2086
-exec lsmshock sweep "${CONFIG:-configs/pzt_9p3.toml}" "${args[@]}" --out "${OUT:-runs/sweep}" \
+exec lsmshock sweep "${CONFIG:-configs/pzt_9p3.toml}" "${args[@]}" --out "${OUT:-runs/porosity-sweep}" \
   --analyze ${EXTRA:-} "$@"

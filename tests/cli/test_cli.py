@@ -139,8 +139,15 @@ def test_config_reference_lists_every_section():
 def test_every_help_names_a_docs_page_that_exists():
     import re
 
-    commands = [[], ["build-sample"], ["run"], ["analyze"], ["validate"], ["config", "show"],
-                ["config", "reference"]]  # fmt: skip
+    import typer.main
+
+    def walk(group, path):  # every command and group of the app, found, not listed
+        yield path
+        for name, sub in getattr(group, "commands", {}).items():  # a group (typer's own click)
+            yield from walk(sub, [*path, name])
+
+    commands = list(walk(typer.main.get_command(app), []))
+    assert ["sweep-point"] in commands and ["config", "show"] in commands
     for cmd in commands:
         r = runner.invoke(app, [*cmd, "--help"])
         assert r.exit_code == 0, cmd

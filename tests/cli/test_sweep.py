@@ -191,9 +191,24 @@ def test_bad_axes_exit_2_naming_the_key_before_any_run(tmp_path, axis, key, word
 def test_the_budget_refuses_more_threads_than_cpus(tmp_path):
     from lsmshock.threads import available_cpus
 
-    n = available_cpus()
-    r = runner.invoke(app, [*sweep_args(tmp_path / "x"), "--jobs", str(n), "--threads", "2"])
+    n = available_cpus()  # 1 thread a point: valid whatever NUMBA_NUM_THREADS says
+    r = runner.invoke(app, [*sweep_args(tmp_path / "x"), "--jobs", str(n + 1), "--threads", "1"])
     assert r.exit_code == 2 and "--force" in r.output and not (tmp_path / "x").exists()
+    forced = [*sweep_args(tmp_path / "y"), "--jobs", str(n + 1), "--threads", "1", "--force"]
+    assert runner.invoke(app, [*forced, "--dry-run"]).exit_code == 0
+
+
+def test_a_remote_scheduler_is_not_bound_by_this_machines_cpus(tmp_path):
+    """The workers of a remote dask cluster run the points: --threads above this
+    machine's CPUs (a login node) is theirs to allow, not this machine's."""
+    from lsmshock.threads import max_threads
+
+    many = str(max_threads() + 3)
+    remote = ["--executor", "dask", "--scheduler", "tcp://10.0.0.5:8786", "--threads", many]
+    r = runner.invoke(app, [*sweep_args(tmp_path / "x"), *remote, "--dry-run"])
+    assert r.exit_code == 0, r.output
+    r = runner.invoke(app, [*sweep_args(tmp_path / "y"), "--threads", many, "--dry-run"])
+    assert r.exit_code == 2 and "--threads" in r.output  # here, the local executor refuses
 
 
 @SLOW
@@ -225,19 +240,22 @@ def test_interrupted_sweep_resumes_to_the_same_states(reference, tmp_path):
 
 @SLOW
 def test_failed_points_are_retried_only_when_asked(tmp_path):
-    out = tmp_path / "fail"  # one random placement cannot reach the porosity: exit 2
-    args = ["sweep", SMALL, *CUT, "--grid", "voids.max_attempts=1,2", "--out", str(out)]
+    """One random placement cannot reach the porosity (exit 2); the point beside it
+    completes all the same; only --retry-failed runs the failed one again."""
+    out = tmp_path / "fail"
+    args = ["sweep", SMALL, *CUT, "--grid", "voids.max_attempts=1,1000000", "--out", str(out)]
     r = lsmshock(*args, "--jobs", "2", "--threads", "1")
     assert r.returncode == 1, r.stderr
     rows = manifest(out)
     assert [(x["status"], x["exit_code"], x["attempts"]) for x in rows] == [
-        ("failed", "2", "1")
-    ] * 2
+        ("failed", "2", "1"),
+        ("completed", "0", "1"),
+    ]
     r = lsmshock(*args, "--threads", "1")
     assert r.returncode == 1 and "to run 0" in r.stderr
     r = lsmshock(*args, "--threads", "1", "--retry-failed")
-    assert r.returncode == 1 and "2 retry" in r.stderr
-    assert [x["attempts"] for x in manifest(out)] == ["2", "2"]
+    assert r.returncode == 1 and "1 retry" in r.stderr
+    assert [x["attempts"] for x in manifest(out)] == ["2", "1"]
 
 
 @SLOW

@@ -1,6 +1,6 @@
 """Every "MODEL.md §n" or "docs/model.md §n" citation in the code, tests, scripts,
-configs and docs (lists such as "§2, §4" or "§5-§7" after the prefix included) names a
-section of docs/model.md, a heading "## n." or "### n."."""
+configs, docs, README and CHANGELOG (lists such as "§2, §4" or "§5-§7" after the prefix
+included) names a section of docs/model.md, a heading "## n." or "### n."."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 MODEL = ROOT / "docs" / "model.md"
-SCANNED = ("lsmshock", "tests", "scripts", "configs", "docs")
+SCANNED = ("lsmshock", "tests", "scripts", "configs", "docs", "README.md", "CHANGELOG.md", ".ci")
 
 NUMBER = re.compile(r"§(\d+[a-z]?)")
 #: the prefix, then §n and any §n joined to it by ",", "-", "–" or "and"
@@ -34,7 +34,8 @@ def sections(markdown: str) -> set[str]:
 
 def texts():
     for top in SCANNED:
-        for path in sorted((ROOT / top).rglob("*")):
+        base = ROOT / top
+        for path in [base] if base.is_file() else sorted(base.rglob("*")):
             if path.is_file() and "__pycache__" not in path.parts:
                 try:
                     yield path, path.read_text(encoding="utf-8")
