@@ -202,10 +202,15 @@ def test_checks_pass_and_fail_where_they_should():
 
 # ------------------------------------------------------------------ the command
 @pytest.mark.slow
-def test_validate_quick(tmp_path):
-    """The quick validation holds every check (docs/model.md §9) and writes its files."""
+@pytest.mark.parametrize("law", ["seed", "rotational"])
+def test_validate_quick(tmp_path, law):
+    """The quick validation holds every check (docs/model.md §9) and writes its files,
+    under either spring law (docs/results/validate_quick_<law>.csv: dense E 250.01 and
+    250.03 GPa; at 10 % porosity E 145.4 and 157.8 GPa, the rotational law's void rims
+    keeping whole bonds)."""
     out = tmp_path / "v"
-    r = runner.invoke(app, ["validate", "--quick", "--out", str(out), "--threads", "1"])
+    args = ["validate", "--quick", "--out", str(out), "--threads", "1"]
+    r = runner.invoke(app, [*args, "--set", f"model.law={law}"])
     assert r.exit_code == 0, r.output
     assert "all checks hold" in r.output and "FAIL" not in r.output
     assert "E 251, G 105" in r.output  # the source's dense values beside the table
@@ -219,6 +224,7 @@ def test_validate_quick(tmp_path):
     assert len(summary["checks"]) == 7 and all(c["passed"] for c in summary["checks"])
     assert len(summary["fronts"]) == 3
     assert not list(out.glob(".*partial"))
+    assert f'law = "{law}"' in (out / "config.toml").read_text()
 
 
 def test_validate_exits_1_when_a_check_fails(tmp_path, monkeypatch):
