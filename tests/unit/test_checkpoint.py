@@ -92,6 +92,17 @@ def _same(a: State, b: State, but=()):
             assert x == y, name
 
 
+def resumed_alongside(sim, restored, steps: int):
+    """A run restored from ``sim``'s own state and one restored from ``restored``, both
+    stepped ``steps`` steps on: (the uninterrupted one, the resumed one)."""
+    ahead, resumed = Simulation(sim.sample, sim.cfg), Simulation(sim.sample, sim.cfg)
+    ahead.restore(sim.state.copy())
+    resumed.restore(restored)
+    ahead.advance(steps, keep_pairs=True)
+    resumed.advance(steps, keep_pairs=True)
+    return ahead, resumed
+
+
 def test_a_checkpoint_holds_the_state_bit_for_bit(stepped, tmp_path):
     save_checkpoint(tmp_path / "c.npz", stepped.state, {"n_frames": 3}, with_stick=True)
     back, meta = load_checkpoint(tmp_path / "c.npz")
@@ -108,12 +119,7 @@ def test_a_rotational_checkpoint_holds_the_spin_and_resumes_onto_the_same_trajec
     save_checkpoint(tmp_path / "c.npz", spinning.state, {}, with_stick=False)
     back, _ = load_checkpoint(tmp_path / "c.npz")
     _same(spinning.state, back)
-    cfg = spinning.cfg
-    ahead, resumed = Simulation(spinning.sample, cfg), Simulation(spinning.sample, cfg)
-    ahead.restore(spinning.state.copy())
-    resumed.restore(back)
-    ahead.advance(30, keep_pairs=True)
-    resumed.advance(30, keep_pairs=True)
+    ahead, resumed = resumed_alongside(spinning, back, 30)
     _same(ahead.state, resumed.state)
     assert resumed.state_sha256() == ahead.state_sha256()
 
@@ -148,12 +154,7 @@ def test_version_1_is_read_and_resumes_onto_the_same_trajectory(stepped):
     _same(stepped.state, old, but=(*NOT_KEPT_BEFORE, "last_dissipated_j"))
     assert all(np.isnan(old.acc[name][0]) for name in NOT_KEPT_BEFORE)
     assert old.acc["last_dissipated_j"][0] == 0  # not in version 1; the next step sets it
-    cfg = stepped.cfg
-    ahead, resumed = Simulation(stepped.sample, cfg), Simulation(stepped.sample, cfg)
-    ahead.restore(stepped.state.copy())
-    resumed.restore(old)
-    ahead.advance(40, keep_pairs=True)
-    resumed.advance(40, keep_pairs=True)
+    ahead, resumed = resumed_alongside(stepped, old, 40)
     assert resumed.state_sha256() == ahead.state_sha256()
 
 
@@ -183,12 +184,7 @@ def test_version_2_is_read_and_resumes_onto_the_same_trajectory(stepped, tmp_pat
     _same(stepped.state, old, but=new)
     assert all(np.isnan(old.acc[name][0]) for name in NOT_KEPT_BEFORE)
     assert old.acc["dashpot_fx_n"][0] == old.acc["last_dissipated_j"][0] == 0.0
-    cfg = stepped.cfg
-    ahead, resumed = Simulation(stepped.sample, cfg), Simulation(stepped.sample, cfg)
-    ahead.restore(stepped.state.copy())
-    resumed.restore(old)
-    ahead.advance(40, keep_pairs=True)
-    resumed.advance(40, keep_pairs=True)
+    ahead, resumed = resumed_alongside(stepped, old, 40)
     assert resumed.state_sha256() == ahead.state_sha256()
 
 
