@@ -208,7 +208,7 @@ def run_directory(
                     broken = row["broken_bonds"] if row else sim.broken_counts()[0]
                     log.write(
                         f"frame {frames.n_frames - 1}: step {sim.step}, t = "
-                        f"{sim.time_s * 1e9:.2f} ns, broken bonds {broken}, contact "
+                        f"{sim.time_s * 1e9:.2f} ns, broken bonds (all regions) {broken}, contact "
                         f"candidates {contact_candidates(sim.state)}, wall {wall:.1f} s\n"
                     )
                     log.flush()
