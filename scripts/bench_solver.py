@@ -30,8 +30,9 @@
     python scripts/bench_solver.py --sizes 1e6 --scenes dense --law rotational --no-lammps
 
 ``--law rotational`` times the rotational spring law (no kernel split; LAMMPS
-bpm/rotational);
-``--scenes`` picks the scenes.
+bpm/rotational); ``--law seed rotational`` times both laws in one invocation, each with
+its LAMMPS rounds (issue 16's comparison: the seed kernel, the rotational kernel and
+bpm/rotational side by side); ``--scenes`` picks the scenes.
 """
 
 from __future__ import annotations
@@ -259,7 +260,8 @@ def run_size(n: float, args, last: bool) -> None:
         for t in THREADS:
             sim, wall, rebuilds = measure(sample, cfg, t, args.steps, warm, args.repeat)
             rate = sim.net.n_bonds * args.steps / wall
-            rec = {"kind": "lsmshock", "scene": scene, "n_target": n, "threads": t}
+            rec = {"kind": "lsmshock", "law": args.law, "scene": scene, "n_target": n}
+            rec["threads"] = t
             rec |= {"n_particles": sim.net.n, "n_bonds": sim.net.n_bonds, "steps": args.steps}
             rec |= {"warmup": warm, "wall_s": wall, "bond_updates_per_s": rate}
             rec |= {
@@ -296,7 +298,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-lammps", action="store_true", help="skip the LAMMPS comparison")
     ap.add_argument("--quick", action="store_true", help="smoke test: 1e4, 50 steps, no LAMMPS")
     ap.add_argument("--csv", type=Path, help="also write every record to this CSV file")
-    ap.add_argument("--law", choices=["seed", "rotational"], default="seed", help="model.law")
+    ap.add_argument(
+        "--law",
+        nargs="+",
+        dest="laws",
+        choices=["seed", "rotational"],
+        default=["seed"],
+        help="model.law; several are timed one after the other in this invocation",
+    )
     ap.add_argument(
         "--scenes", nargs="+", default=list(SCENES), choices=SCENES, help="scenes to time"
     )
@@ -308,8 +317,11 @@ def main(argv: list[str] | None = None) -> int:
     args.bw = bandwidth()
     emit(args.bw)
     sizes = sorted(args.sizes)
-    for n in sizes:
-        run_size(n, args, last=n == sizes[-1])
+    for law in dict.fromkeys(args.laws):  # each law's sizes in turn, one process
+        args.law = law
+        log(f"model.law = {law}")
+        for n in sizes:
+            run_size(n, args, last=n == sizes[-1])
     if args.csv:
         names = list(dict.fromkeys(k for r in RECORDS for k in r))
         with open(args.csv, "w", newline="") as fh:
