@@ -101,6 +101,33 @@ def test_voids_collapse_from_the_face(analysed):
     assert collapsed.x_m.mean() < intact.x_m.mean()
 
 
+def test_void_centres_follow_the_material(analysed):
+    """voids.csv's current centre of each void is its initial centre moved by the mean
+    displacement of its rim at the last frame, the rim found here by the rule itself
+    (sample particles that started d/2 to d/2 + 3 l from the centre, y periodic), and the
+    void nearest the face, which the shock has passed, has moved forward: a pass that
+    kept the initial centres measures the free area where the void no longer is."""
+    runs, _ = analysed
+    voids = pd.read_csv(runs[0] / "analysis" / "voids.csv")
+    sample = read_sample(runs[0] / "sample.h5")
+    width, l = sample.width_m, sample.spacing_m  # the lattice's period, whole rows
+    _, _, last = read_frame(runs[0] / "frames.h5", -1, ["position_m"])
+    x0 = sample.position_m
+    u = last["position_m"].astype(np.float64) - x0
+    u[:, 1] = (u[:, 1] + width / 2) % width - width / 2
+    for v in voids.itertuples():
+        dy = (x0[:, 1] - v.y_m + width / 2) % width - width / 2
+        r = np.hypot(x0[:, 0] - v.x_m, dy)
+        rim = (sample.region == 0) & (r >= v.diameter_m / 2) & (r <= v.diameter_m / 2 + 3 * l)
+        assert rim.sum() > 10
+        want = np.array([v.x_m, v.y_m]) + u[rim].mean(axis=0)
+        assert abs(v.x_now_m - want[0]) < 1e-3 * l, v.void_id
+        dy_now = (v.y_now_m - want[1] + width / 2) % width - width / 2
+        assert abs(dy_now) < 1e-3 * l, v.void_id
+    first = voids.loc[voids.x_m.idxmin()]
+    assert first.x_now_m - first.x_m > 0.1 * l, "the void nearest the face did not move"
+
+
 def test_the_shielded_length_and_the_sfs_front(analysed):
     """0 < shielded length < sample length, the ratio is that length over the sample's,
     the boundary lies inside the sample; the SFS front (x0 of the severely fractured
