@@ -1,4 +1,5 @@
-"""Shared helpers: small configs built from the defaults plus overrides."""
+"""Shared helpers: small configs built from the defaults plus overrides, and the
+one-thread fixture of the modules whose scenes are small."""
 
 from __future__ import annotations
 
@@ -15,6 +16,21 @@ def small_config(*extra: str):
 
 def small_sample(*extra: str):
     return build_sample(small_config(*extra))[0]
+
+
+@pytest.fixture(scope="module")
+def one_numba_thread():
+    """Numba on one thread for a module, the count before restored after: scenes of a few
+    hundred particles step 10-20x faster on one thread than on two (each kernel's parallel
+    region costs more than its work, worse on a busy machine). Results do not depend on
+    the thread count (tests/cli/test_run.py). A module uses it with
+    ``pytestmark = pytest.mark.usefixtures("one_numba_thread")``."""
+    import numba
+
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    yield
+    numba.set_num_threads(before)
 
 
 @pytest.fixture(scope="session")

@@ -14,7 +14,6 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import numba
 import numpy as np
 import pytest
 from conftest import run_rows
@@ -40,12 +39,8 @@ PULSES = {"longitudinal": ("x", 50.0), "transverse": ("y", 20.0)}
 PRODUCTION_END_ERROR = 5e-6
 
 
-@pytest.fixture(autouse=True, scope="module")
-def one_thread():
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(before)
+#: small scenes: one Numba thread (tests/conftest.py)
+pytestmark = pytest.mark.usefixtures("one_numba_thread")
 
 
 def pulse(kind: str, end: str, t_end_s: float) -> dict:

@@ -15,7 +15,6 @@ import json
 import math
 from pathlib import Path
 
-import numba
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
@@ -50,15 +49,8 @@ CRITICAL_SCENE = (
 CREATED_AT_MOST = 5e-4
 
 
-@pytest.fixture(autouse=True, scope="module")
-def one_thread():
-    """These scenes hold a few hundred particles: on one thread they step 10-20x faster
-    than on two (each kernel's parallel region costs more than its work, worse on a busy
-    machine). Results do not depend on the thread count (tests/cli/test_run.py)."""
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(before)
+#: small scenes: one Numba thread (tests/conftest.py)
+pytestmark = pytest.mark.usefixtures("one_numba_thread")
 
 
 def scene(*sets: str, dt_s: float | None = None) -> Simulation:

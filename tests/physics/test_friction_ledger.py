@@ -15,7 +15,6 @@ booking.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 import pytest
 
@@ -25,13 +24,8 @@ from lsmshock.sample import build_sample
 from lsmshock.scenes import GEOMETRIES
 from lsmshock.solver import Simulation
 
-
-@pytest.fixture(autouse=True, scope="module")
-def one_thread():
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(before)
+#: small scenes: one Numba thread (tests/conftest.py)
+pytestmark = pytest.mark.usefixtures("one_numba_thread")
 
 
 def step_and_rebuild(sim: Simulation, steps: int) -> dict:

@@ -26,7 +26,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numba
 import numpy as np
 import pytest
 from conftest import run_rows
@@ -61,13 +60,8 @@ SMALL_DRIFT = {
 }
 
 
-@pytest.fixture(autouse=True, scope="module")
-def one_thread():
-    """Scenes of a few hundred particles step 10-20x faster on one thread."""
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(before)
+#: small scenes: one Numba thread (tests/conftest.py)
+pytestmark = pytest.mark.usefixtures("one_numba_thread")
 
 
 def say(capsys, msg: str) -> None:
