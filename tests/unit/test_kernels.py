@@ -76,6 +76,19 @@ def net_and_sample():
     return build_network(sample, cfg), sample
 
 
+def randomly_broken_sample(seed: int):
+    """A 200 x 100 µm default sample (several friction-sum blocks) at random small
+    displacements and velocities, its bonds broken at random: (net, u, v, intact, rng),
+    rng the generator to draw more from."""
+    cfg = load_config(None, ["lattice.length_m=200e-6", "lattice.width_m=100e-6"])
+    net = build_network(build_sample(cfg)[0], cfg)
+    rng = np.random.default_rng(seed)
+    u = rng.normal(scale=0.05 * net.spacing_m, size=(net.n, 2))
+    v = rng.normal(size=(net.n, 2))
+    intact = net.intact0 & rng.integers(0, 64, net.n).astype(np.uint8)
+    return net, u, v, intact, rng
+
+
 def test_bond_forces_match_reference_and_break_the_same_bonds(net_and_sample):
     net, _ = net_and_sample
     rng = np.random.default_rng(0)
@@ -390,13 +403,8 @@ def test_slot_contacts_power_sum_is_the_same_for_any_thread_count():
 
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("needs 2 Numba threads")
-    cfg = load_config(None, ["lattice.length_m=200e-6", "lattice.width_m=100e-6"])
-    net = build_network(build_sample(cfg)[0], cfg)
+    net, u, v, intact, _ = randomly_broken_sample(seed=9)
     assert net.n > 4 * SUM_BLOCK
-    rng = np.random.default_rng(9)
-    u = rng.normal(scale=0.05 * net.spacing_m, size=(net.n, 2))
-    v = rng.normal(size=(net.n, 2))
-    intact = net.intact0 & rng.integers(0, 64, net.n).astype(np.uint8)
     law = ContactLaw(kn=net.contact_kn, mu=0.3, c_cap=1e-3, kt=0.0)
     totals, forces = [], []
     before = numba.get_num_threads()
@@ -570,13 +578,8 @@ def test_friction_scratch_and_its_full_step_booking():
     from lsmshock.kernels.contact import SUM_BLOCK, slot_contacts
     from lsmshock.kernels.integrate import ALL_SLOTS, friction_full_step
 
-    cfg = load_config(None, ["lattice.length_m=200e-6", "lattice.width_m=100e-6"])
-    net = build_network(build_sample(cfg)[0], cfg)
+    net, u, v, intact, rng = randomly_broken_sample(seed=4)
     assert net.n > 4 * SUM_BLOCK
-    rng = np.random.default_rng(4)
-    u = rng.normal(scale=0.05 * net.spacing_m, size=(net.n, 2))
-    v = rng.normal(size=(net.n, 2))
-    intact = net.intact0 & rng.integers(0, 64, net.n).astype(np.uint8)
     intact[: net.n // 2] = net.intact0[: net.n // 2]  # half the sample undamaged
     forces = {}
     for mu in (0.3, 0.0):
