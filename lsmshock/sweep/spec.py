@@ -146,12 +146,19 @@ def _check_axes(grid: list[Axis], zip_: list[Axis], sets: list[str]) -> None:
         if a.key in fixed:
             raise ConfigError([(a.key, "both swept and fixed by --set")])
         seen.add(a.key)
+    for a in grid:  # a --grid value twice would be one point twice
         dup = [v for i, v in enumerate(a.values) if v in a.values[:i]]
         if dup:
             raise ConfigError([(a.key, f"the value {label(dup[0])} is given twice")])
     if len({len(a.values) for a in zip_}) > 1:
         sizes = ", ".join(f"{a.key}: {len(a.values)}" for a in zip_)
         raise ConfigError([(zip_[0].key, f"--zip axes need as many values each ({sizes})")])
+    # a --zip key may repeat a value (law=rotational at four porosities); a whole tuple may not
+    tuples = list(zip(*(a.values for a in zip_), strict=True))
+    for i, t in enumerate(tuples):
+        if t in tuples[:i]:
+            at = ",".join(f"{a.key}={label(v)}" for a, v in zip(zip_, t, strict=True))
+            raise ConfigError([(zip_[0].key, f"the --zip point {at} is given twice")])
 
 
 def _points(grid: list[Axis], zip_: list[Axis]) -> list[Point]:

@@ -176,6 +176,7 @@ def test_a_directory_in_use_is_refused(reference):
         (["--grid", "seed=1,2.5"], "seed", "expected an integer"),
         (["--grid", "seed=1,1"], "seed", "given twice"),
         (["--zip", "seed=1,2", "--zip", "voids.porosity=0.05"], "seed", "as many values"),
+        (["--zip", "seed=1,1", "--zip", "voids.porosity=0.05,0.05"], "seed", "given twice"),
         (["--grid", "material.shear_modulus_pa=104e9,50e9"], "material.shear_modulus_pa", "nu"),
         (["--grid", "voids.tolerance=0.01,0.02"], "voids.tolerance", "both swept and fixed"),
     ],
@@ -186,6 +187,20 @@ def test_bad_axes_exit_2_naming_the_key_before_any_run(tmp_path, axis, key, word
     assert r.exit_code == 2, r.output
     assert f"{key}: " in r.output and words in r.output
     assert not out.exists()
+
+
+def test_a_zip_key_may_repeat_a_value_where_the_points_differ(tmp_path):
+    """--zip points are tuples: one law at several porosities, another at one (the
+    two-law study of docs/rotational-law.md) repeats values of each key, not a point."""
+    zips = ["--zip", "model.law=rotational,rotational,seed", "--zip", "seed=1,2,2"]
+    r = runner.invoke(app, ["sweep", SMALL, *CUT, *zips, "--out", str(tmp_path / "z"), "--dry-run"])
+    assert r.exit_code == 0, r.output
+    for name in (
+        "model.law=rotational,seed=1",
+        "model.law=rotational,seed=2",
+        "model.law=seed,seed=2",
+    ):
+        assert name in r.output
 
 
 def test_the_budget_refuses_more_threads_than_cpus(tmp_path):
