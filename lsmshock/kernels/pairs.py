@@ -63,9 +63,11 @@ def bin_cells(xy, idx, cell_min, width):
     return xmin, cell_w, nx, ny, cell, start, order
 
 
-@njit()
 def build_pairs(xy, cand, reach, width, ids, nbr):
-    """(offsets, partners) of ``build_pairs_cells``: the pair list alone."""
+    """(offsets, partners) of ``build_pairs_cells``: the pair list alone. Plain Python:
+    a cached serial function that calls a parallel one is the pattern of Numba's open
+    segfault-from-cache bugs (numba#8578, #4807); a cache of this wrapper written on
+    2026-12-24 crashed every later process that loaded it."""
     out = build_pairs_cells(xy, cand, reach, width, ids, nbr)
     return out[0], out[1]
 
