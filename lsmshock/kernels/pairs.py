@@ -64,10 +64,12 @@ def bin_cells(xy, idx, cell_min, width):
 
 
 def build_pairs(xy, cand, reach, width, ids, nbr):
-    """(offsets, partners) of ``build_pairs_cells``: the pair list alone. Plain Python:
-    a cached serial function that calls a parallel one is the pattern of Numba's open
-    segfault-from-cache bugs (numba#8578, #4807); a cache of this wrapper written on
-    2026-12-24 crashed every later process that loaded it."""
+    """(offsets, partners) of ``build_pairs_cells``: the pair list alone (tests use it).
+    Plain Python: a cache of its Numba wrapper written on 2026-12-24 crashed every process
+    that loaded it (fresh caches did not). The suspected cause is the pattern of Numba's
+    open segfault-from-cache bugs, a cached serial function calling a parallel one
+    (numba#8578, #4807), which run_steps and slot_contacts also follow without a crash
+    seen; not confirmed."""
     out = build_pairs_cells(xy, cand, reach, width, ids, nbr)
     return out[0], out[1]
 

@@ -11,7 +11,7 @@ the nominal P = τ F⁻ᵀ. Each is compared with C ε of the small-strain tenso
 (λ, μ of the config, plane stress): the largest component's difference over the largest
 component of C ε. For shear also the normal stresses over σxy, and Rivlin's ratio
 (σxx − σyy) / (γ σxy), which is 1 for every isotropic elastic material in simple shear
-(Rivlin's universal relation). docs/rotational-law.md, "The stress at 2 % strain".
+(Rivlin's universal relation). docs/model.md §8a, "Which stress this is".
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """One bond threshold is one material in tension under both spring laws, and the recorded
 calibration is what the code gives (docs/rotational-law.md, "Calibration").
 
-lsmshock/griffith.py: a centre-cracked dense strip (W = 80 l, crack half-length 6 l)
+lsmshock/griffith.py: a centre-cracked dense strip (80 rows, W = 69.3 l; crack half-length 6 l)
 pulled quasi-statically; the far stress at which the crack-tip bond first breaks, as the
 energy release rate G / G_c it means. docs/results/griffith.json records the rows the
 docs quote. Measured: seed 2.134, rotational (w = 1/4) 2.124, so U_s = G_c l t / 2 means
@@ -29,16 +29,19 @@ def recorded(law: str, weight: float, a_l: int) -> dict:
     raise LookupError((law, weight, a_l))
 
 
+CASES = {"seed": ("seed", 0.25), "rotational": ("rotational", 0.25), "w1": ("rotational", 1.0)}
+
+
 @pytest.fixture(scope="module")
 def rows():
-    return {law: griffith_record(law, 0.25, 6) for law in ("seed", "rotational")}
+    return {name: griffith_record(*case, 6) for name, case in CASES.items()}
 
 
-@pytest.mark.parametrize("law", ["seed", "rotational"])
-def test_the_recorded_griffith_rows_are_what_the_code_gives(rows, law):
-    want = recorded(law, 0.25, 6)
+@pytest.mark.parametrize("name", list(CASES))
+def test_the_recorded_griffith_rows_are_what_the_code_gives(rows, name):
+    want = recorded(*CASES[name], 6)
     for key in ("sigma_c_pa", "g_j_m2", "g_over_gc"):
-        assert rows[law][key] == pytest.approx(want[key], rel=1e-6), key
+        assert rows[name][key] == pytest.approx(want[key], rel=1e-6), key
 
 
 def test_one_threshold_gives_one_tensile_toughness_under_both_laws(rows):
