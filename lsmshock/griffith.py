@@ -5,8 +5,8 @@ energy release rate that load means (Griffith), against the config's G_c
 docs/results/griffith.json, tests/physics/test_griffith.py holds the code to it).
 
 A dense strip (80 rows wide, W = 69.3 l; 160 l long; free top and bottom, one crystal)
-with a crack of half-length a across the middle (the bonds that cross x = L/2 within a of the mid-height
-removed) is pulled along x by statics.uniaxial_tension (linear: the seed law's network,
+with a crack of half-length a across the middle (the bonds that cross x = L/2 within a
+of the mid-height removed) is pulled along x by statics.uniaxial_tension (linear: the seed law's network,
 the rotational law's Hessian at the reference state). At ε0 = 1e-3 the largest break
 energy over the bonds, U_max = ½ kn ⟨δn⟩₊² + ½ k δs² (each law's own criterion: k = ks
 for the seed law, w ks for the rotational law, w = ``model.break_shear_weight``), sets the
