@@ -6,15 +6,15 @@ docs/results/griffith.json, tests/physics/test_griffith.py holds the code to it)
 
 A dense strip (80 rows wide, W = 69.3 l; 160 l long; free top and bottom, one crystal)
 with a crack of half-length a across the middle (the bonds that cross x = L/2 within a
-of the mid-height removed) is pulled along x by statics.uniaxial_tension (linear: the seed law's network,
-the rotational law's Hessian at the reference state). At ε0 = 1e-3 the largest break
-energy over the bonds, U_max = ½ kn ⟨δn⟩₊² + ½ k δs² (each law's own criterion: k = ks
-for the seed law, w ks for the rotational law, w = ``model.break_shear_weight``), sets the
-strain at which the first bond breaks, ε_c = ε0 √(U_s / U_max), and the far stress σ_c.
-Then G = π a σ_c² sec(π a / W) / E (plane stress, a centre crack in a strip of width W;
-Irwin's secant finite-width correction) is the toughness the lattice shows, and
-G / G_c is what a threshold U_s = G_c l t / 2 means under that law. This is the first
-tip break of a static solve, not crack growth.
+of the mid-height removed) is pulled along x by statics.uniaxial_tension (linear: the
+seed law's network, the rotational law's Hessian at the reference state). At ε0 = 1e-3
+the largest break energy over the bonds, U_max = ½ kn ⟨δn⟩₊² + ½ k δs² (each law's own
+criterion: k = ks for the seed law, w ks for the rotational law, w =
+``model.break_shear_weight``), sets the strain at which the first bond breaks, ε_c = ε0
+√(U_s / U_max), and the far stress σ_c. Then G = π a σ_c² sec(π a / W) / E (plane
+stress, a centre crack in a strip of width W; Irwin's secant finite-width correction) is
+the toughness the lattice shows, and G / G_c is what a threshold U_s = G_c l t / 2 means
+under that law. This is the first tip break of a static solve, not crack growth.
 """
 
 from __future__ import annotations
