@@ -10,7 +10,8 @@ the shielded length, voids collapsed of voids, the mean damage, where and when t
 front stopped, the shielded boundary minus that stop, the energy left unaccounted at the
 end (of the work in plus the initial kinetic energy), the wall time, and the x momentum
 left unaccounted at the end (series.csv's ``unaccounted_momentum_x_kg_m_s``) over the
-impulse to the end of the pulse (empty for runs from before that column).
+impulse to the end of the pulse (empty for runs from before that column), and the
+rotational law's shear weight w of the break criterion (empty for the seed law).
 docs/results/reproduction.csv holds these columns for the runs the page quotes.
 """
 
@@ -29,7 +30,7 @@ COLUMNS = [
     "run", "width_m", "porosity", "seed", "law", "friction_law", "loading",
     "impulse_pa_s", "shielded_length_m", "n_collapsed", "n_voids", "mean_damage",
     "sfs_stop_x0_m", "sfs_stop_time_s", "boundary_minus_sfs_stop_m",
-    "unaccounted_fraction", "wall_s", "momentum_unaccounted_fraction",
+    "unaccounted_fraction", "wall_s", "momentum_unaccounted_fraction", "break_shear_weight",
 ]  # fmt: skip
 
 
@@ -64,6 +65,9 @@ def row(run: Path) -> dict:
         "unaccounted_fraction": round(float(end["unaccounted_energy_j"]) / energy_in, 4),
         "wall_s": round(float(status.get("wall_s", float("nan"))), 1),
         "momentum_unaccounted_fraction": _momentum_error(end, at_tau),
+        "break_shear_weight": cfg.model.break_shear_weight
+        if cfg.model.law == "rotational"
+        else None,
     }
 
 

@@ -189,6 +189,18 @@ def test_bad_axes_exit_2_naming_the_key_before_any_run(tmp_path, axis, key, word
     assert not out.exists()
 
 
+@pytest.mark.parametrize(
+    "path", sorted((ROOT / "configs" / "sweeps").glob("*.toml")), ids=lambda p: p.stem
+)
+def test_every_shipped_sweep_file_builds_its_points(tmp_path, path):
+    """The sweep files under configs/sweeps/ (the porosity series, the two laws) are valid:
+    every point's config is built and listed (exit 0), nothing is written."""
+    out = tmp_path / "never"
+    r = runner.invoke(app, ["sweep", str(path), "--out", str(out), "--dry-run"])
+    assert r.exit_code == 0, r.output
+    assert r.output.count(str(out)) >= 9 and not out.exists()
+
+
 def test_a_zip_key_may_repeat_a_value_where_the_points_differ(tmp_path):
     """--zip points are tuples: one law at several porosities, another at one (the
     two-law study of docs/rotational-law.md) repeats values of each key, not a point."""
