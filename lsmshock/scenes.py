@@ -9,7 +9,8 @@ import dataclasses
 import numpy as np
 
 from lsmshock.config import Config, load_config
-from lsmshock.sample import Sample
+from lsmshock.sample import Sample, build_sample
+from lsmshock.solver import Simulation
 
 #: A small porous polycrystal (150 x 80 µm, 6 µm voids at 8 %, 8 µm grains).
 SMALL = [
@@ -124,3 +125,29 @@ def free_disc(sample: Sample, radius_m: float) -> Sample:
         grain_id=None if sample.grain_id is None else sample.grain_id[keep],
         width_m=20 * radius_m,
     )
+
+
+def strained_patch(law: str, kind: str, strain: float):
+    """A dense 30 x 24 µm patch (one crystal, periodic in y) under the homogeneous
+    displacement u = (F − I) X: uniaxial F = [[1 + ε, 0], [0, 1]] or simple shear
+    F = [[1, γ], [0, 1]], the particles turned by −γ/2 under the rotational law (the
+    continuum's rotation at small γ). The stress tests and
+    scripts/studies/stress_measures.py (docs/model.md §8a).
+
+    Returns (simulation, F, interior mask: particles whose bonds all stay inside)."""
+    cfg = load_config(
+        None,
+        ["lattice.length_m=30e-6", "lattice.width_m=24e-6", "grains.enabled=false",
+         f"model.law={law}"],
+    )  # fmt: skip
+    sim = Simulation(build_sample(cfg)[0], cfg)
+    shift = [[strain, 0], [0, 0]] if kind == "uniaxial" else [[0, strain], [0, 0]]
+    f = np.eye(2) + np.array(shift, dtype=float)
+    x0 = sim.net.reference_m
+    sim.state.u[:] = x0 @ (f - np.eye(2)).T
+    if law == "rotational" and kind == "shear":
+        sim.state.theta[:] = -0.5 * strain
+    l, w = sim.net.spacing_m, sim.net.width_m
+    inner = (np.abs(x0[:, 1] - w / 2) < w / 2 - 2 * l) & (x0[:, 0] > 4 * l)
+    inner &= x0[:, 0] < x0[:, 0].max() - 4 * l
+    return sim, f, inner

@@ -20,32 +20,15 @@ import json
 
 import numpy as np
 
-from lsmshock.config import load_config
-from lsmshock.sample import build_sample
-from lsmshock.solver import Simulation
+from lsmshock.scenes import strained_patch
 from lsmshock.springs import lame
 
 
 def patch_stress(law: str, kind: str, strain: float) -> tuple[np.ndarray, np.ndarray, object]:
     """(interior mean of the code's stress as a 2x2 tensor (Pa), F, the config)."""
-    cfg = load_config(
-        None,
-        ["lattice.length_m=30e-6", "lattice.width_m=24e-6", "grains.enabled=false",
-         f"model.law={law}"],
-    )  # fmt: skip
-    sim = Simulation(build_sample(cfg)[0], cfg)
-    f = np.eye(2) + (
-        np.array([[strain, 0], [0, 0]]) if kind == "uniaxial" else [[0, strain], [0, 0]]
-    )
-    x0 = sim.net.reference_m
-    sim.state.u[:] = x0 @ (f - np.eye(2)).T
-    if law == "rotational" and kind == "shear":
-        sim.state.theta[:] = -0.5 * strain
-    l, w = sim.net.spacing_m, sim.net.width_m
-    inner = (np.abs(x0[:, 1] - w / 2) < w / 2 - 2 * l) & (x0[:, 0] > 4 * l)
-    inner &= x0[:, 0] < x0[:, 0].max() - 4 * l
+    sim, f, inner = strained_patch(law, kind, strain)
     s = sim.stress()[inner].mean(axis=0)
-    return np.array([[s[0], s[2]], [s[2], s[1]]]), f, cfg
+    return np.array([[s[0], s[2]], [s[2], s[1]]]), f, sim.cfg
 
 
 def components(t: np.ndarray) -> np.ndarray:

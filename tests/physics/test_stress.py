@@ -18,36 +18,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lsmshock.config import load_config
 from lsmshock.kernels import rotational as kr
-from lsmshock.sample import build_sample
+from lsmshock.scenes import strained_patch
 from lsmshock.solver import Simulation
 from lsmshock.springs import lame
 
 STRAINS = (1e-5, 0.02)
-
-
-def patch(law: str, kind: str, strain: float):
-    """A dense patch under u = (F − I) x: uniaxial F = [[1 + ε, 0], [0, 1]] or simple
-    shear F = [[1, γ], [0, 1]] (particles turned by −γ/2 under the rotational law).
-    Returns (simulation, F, interior mask: particles whose bonds all stay inside)."""
-    cfg = load_config(
-        None,
-        ["lattice.length_m=30e-6", "lattice.width_m=24e-6", "grains.enabled=false",
-         f"model.law={law}"],
-    )  # fmt: skip
-    sim = Simulation(build_sample(cfg)[0], cfg)
-    f = np.eye(2) + (
-        np.array([[strain, 0], [0, 0]]) if kind == "uniaxial" else [[0, strain], [0, 0]]
-    )
-    x0 = sim.net.reference_m
-    sim.state.u[:] = x0 @ (f - np.eye(2)).T
-    if law == "rotational" and kind == "shear":
-        sim.state.theta[:] = -0.5 * strain
-    l, w = sim.net.spacing_m, sim.net.width_m
-    inner = (np.abs(x0[:, 1] - w / 2) < w / 2 - 2 * l) & (x0[:, 0] > 4 * l)
-    inner &= x0[:, 0] < x0[:, 0].max() - 4 * l
-    return sim, f, inner
 
 
 def linear_continuum(cfg, f: np.ndarray, turned: bool = False) -> np.ndarray:
@@ -89,7 +65,7 @@ def test_the_seed_laws_stress_is_the_fe_stress(kind, strain):
     linear material's at every interior particle, at any strain: C ε per reference area,
     sym(C ε Fᵀ) (equal to C ε within the strain, 1e-5, and 2 % off it at 2 %); the bond
     virial it replaces gives σyy = (λ + μ) ε / 2 instead of λ ε under uniaxial strain."""
-    sim, f, inner = patch("seed", kind, strain)
+    sim, f, inner = strained_patch("seed", kind, strain)
     expected = linear_continuum(sim.cfg, f, turned=True)
     scale = np.abs(expected).max()
     s = sim.stress()[inner]
@@ -111,7 +87,7 @@ def test_the_rotational_laws_stress_is_its_continuums(kind, strain, capsys):
     """Rotational law: the symmetric bond virial over the reference area equals the
     Cauchy-Born Kirchhoff stress of its own bond energy at every interior particle, at
     1e-5 and at 2 %; at 1e-5 that is the linear continuum's too (within 0.5 %)."""
-    sim, f, inner = patch("rotational", kind, strain)
+    sim, f, inner = strained_patch("rotational", kind, strain)
     s = sim.stress()[inner]
     exact = cauchy_born(sim, f, inner)
     linear = linear_continuum(sim.cfg, f)

@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 import pytest
+from test_contact_ledger import pair_twin
 from test_kernels import cloud_bonds, pair_list, particles, random_cloud
 
 from lsmshock.kernels.contact import contact_forces, relative_velocity
@@ -47,42 +48,45 @@ def test_a_pair_turning_rigidly_has_no_contact_point_slip(angle):
 
 def spin_twin(r, w_lin, omega_i, omega_j, kn, mu, cap, spacing):
     """(f_i (2,), moment on each of the two (N m), friction power) of one pair with
-    spin, written out from docs/model.md §5: w at the contact points, the capped
-    Coulomb force along its tangential part, the torque ½ r × f_i."""
+    spin, from docs/model.md §5: test_contact_ledger's pair twin evaluated at the
+    contact points' relative velocity w, and the torque ½ r × f_i."""
     w = w_lin + 0.5 * (omega_i + omega_j) * np.array([r[1], -r[0]])
-    dist = math.hypot(*r)
-    nhat = r / dist
-    fn = kn * (spacing - dist)
-    f = -fn * nhat
-    t = w - (w @ nhat) * nhat
-    vt = math.hypot(*t)
-    power = 0.0
-    if vt > 0 and mu > 0:
-        ft = min(mu * fn, cap * vt)
-        f = f + ft * t / vt
-        power = ft * vt
+    f, power, _, _ = pair_twin(r, w, kn, mu, cap, spacing)
     return f, 0.5 * (r[0] * f[1] - r[1] * f[0]), power
 
 
-@pytest.fixture(scope="module")
-def spinning_cloud():
-    """A random cloud (periodic in y) in contact, random v and ω, after one pass of
-    contact_forces with friction: (xy, width, v, ω, f, moment, pairs, law, partners)."""
-    xy, width = random_cloud(n=200, seed=8)
+LAW = ContactLaw(kn=2.0, mu=0.3, c_cap=0.5, kt=0.0)
+
+
+def contact_pass(xy, width, rng, keep_friction=False):
+    """One pass of contact_forces with friction over a cloud (every point a candidate,
+    reach 1.3) with random v and ω: (v, ω, f, moment, friction or None, pairs,
+    (offsets, partners))."""
     n = len(xy)
-    rng = np.random.default_rng(9)
     v = rng.normal(size=(n, 2))
     omega = rng.normal(scale=4.0, size=n)
     cand = np.arange(n, dtype=np.int64)
     nbr = np.full((n, 6), -1, np.int32)
     offsets, partners = build_pairs(xy, cand, np.full(n, 1.3), width, cand, nbr)
-    law = ContactLaw(kn=2.0, mu=0.3, c_cap=0.5, kt=0.0)
     f, moment = np.zeros((n, 2)), np.zeros(n)
+    friction = np.zeros((n, 3)) if keep_friction else None
     pairs = pair_list(cand, offsets, partners)
-    p = particles(np.zeros((n, 2)), np.zeros(n, np.uint8), f, v)
-    contact_forces(p._replace(omega=omega, moment=moment), cloud_bonds(xy, nbr, width), law,
-                   pairs, False)  # fmt: skip
-    return xy, width, v, omega, f, moment, pairs, law, (offsets, partners)
+    p = particles(np.zeros((n, 2)), np.zeros(n, np.uint8), f, v)._replace(
+        omega=omega, moment=moment
+    )
+    if keep_friction:
+        p = p._replace(friction=friction)
+    contact_forces(p, cloud_bonds(xy, nbr, width), LAW, pairs, False)
+    return v, omega, f, moment, friction, pairs, (offsets, partners)
+
+
+@pytest.fixture(scope="module")
+def spinning_cloud():
+    """A random cloud (periodic in y) in contact after one pass with spin:
+    (xy, width, v, ω, f, moment, pairs, law, (offsets, partners))."""
+    xy, width = random_cloud(n=200, seed=8)
+    v, omega, f, moment, _, pairs, lists = contact_pass(xy, width, np.random.default_rng(9))
+    return xy, width, v, omega, f, moment, pairs, LAW, lists
 
 
 def test_the_pair_kernels_forces_and_moments_with_spin_match_a_twin(spinning_cloud):
@@ -123,17 +127,7 @@ def test_contact_with_spin_conserves_momentum_and_angular_momentum():
     n = 200
     xy = np.column_stack([rng.uniform(0, 15, n), rng.uniform(0, 20, n)])
     width = 1e3  # periodic in name only: no pair reaches across
-    v = rng.normal(size=(n, 2))
-    omega = rng.normal(scale=4.0, size=n)
-    cand = np.arange(n, dtype=np.int64)
-    nbr = np.full((n, 6), -1, np.int32)
-    offsets, partners = build_pairs(xy, cand, np.full(n, 1.3), width, cand, nbr)
-    law = ContactLaw(kn=2.0, mu=0.3, c_cap=0.5, kt=0.0)
-    f, moment, friction = np.zeros((n, 2)), np.zeros(n), np.zeros((n, 3))
-    pairs = pair_list(cand, offsets, partners)
-    p = particles(np.zeros((n, 2)), np.zeros(n, np.uint8), f, v)
-    p = p._replace(omega=omega, moment=moment, friction=friction)
-    contact_forces(p, cloud_bonds(xy, nbr, width), law, pairs, False)
+    v, omega, f, moment, friction, pairs, _ = contact_pass(xy, width, rng, keep_friction=True)
     scale = np.abs(f).max() * 20.0  # force x lever arm
     assert np.count_nonzero(pairs.power) > 100
     assert np.abs(f.sum(axis=0)).max() < 1e-12 * scale * n
