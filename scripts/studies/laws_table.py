@@ -22,7 +22,7 @@ HEAD = (
     "| porosity | seed | law | impulse (Pa s) | shielded (mm) | voids collapsed | mean damage "
     "| SFS front stops | boundary − stop | energy unaccounted | momentum unaccounted | wall |"
 )
-STATS = ["impulse_pa_s", "shielded_mm", "n_collapsed", "mean_damage", "unaccounted_fraction"]
+STATS = ["impulse_pa_s", "shielded_mm", "n_collapsed", "mean_damage"]  # then the energy, in %
 
 
 def law_name(row) -> str:
@@ -67,7 +67,7 @@ def seed_means(t: pd.DataFrame) -> list[str]:
     for (por, name), g in t.groupby(["porosity_nominal", "name"], sort=False):
         if len(g) < 2:
             continue
-        cells = [f"{g[c].mean():.3g} ± {g[c].std(ddof=1):.2g}" for c in STATS[:4]]
+        cells = [f"{g[c].mean():.3g} ± {g[c].std(ddof=1):.2g}" for c in STATS]
         lost = 100 * g.unaccounted_fraction
         cells.append(f"{lost.mean():.2f} ± {lost.std(ddof=1):.2f} %")
         seeds = ", ".join(str(s) for s in g.seed)
